@@ -1,0 +1,191 @@
+"""Pinhole camera with Brown-Conrady radial and tangential distortion.
+
+This is the lens model of Heikkilä and Silvén (1997) (``k1, k2, p1, p2``), of OpenCV's
+``calibrateCamera`` with 5 coefficients (``k3`` added) and, with the rational denominator
+``k4, k5, k6``, OpenCV's 8-coefficient ``CALIB_RATIONAL_MODEL``.
+
+References
+----------
+- Heikkilä, J. and Silvén, O. (1997). A four-step camera calibration procedure with implicit
+  image correction. CVPR 1997, 1106-1112.
+- Brown, D. C. (1971). Close-range camera calibration. Photogrammetric Engineering 37(8).
+- OpenCV, "Camera Calibration and 3D Reconstruction" (calib3d), distortion model.
+
+Examples
+--------
+>>> import numpy as np
+>>> cam = PinholeBrown((768, 576), fx=400.0, fy=400.0, cx=383.5, cy=287.5, k1=-0.3, k2=0.1)
+>>> cam.project(np.array([0.0, 0.0, 1.0])).round(3).tolist()
+[383.5, 287.5]
+>>> np.round(cam.project(np.array([0.2, 0.0, 1.0])), 3).tolist()
+[462.553, 287.5]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from camchar.calib.model import CameraModel, register_model
+
+__all__ = ["PinholeBrown", "OpenCVRational", "distort_normalised"]
+
+_INTR = ("fx", "fy", "cx", "cy")
+
+
+def distort_normalised(xy: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Apply Brown / OpenCV-rational distortion to normalised coordinates.
+
+    Parameters
+    ----------
+    xy : (N, 2) ndarray
+        Undistorted normalised coordinates ``(X/Z, Y/Z)``.
+    k : (8,) ndarray
+        ``k1, k2, p1, p2, k3, k4, k5, k6`` (OpenCV order; zeros for an unused term).
+
+    Returns
+    -------
+    xyd : (N, 2) ndarray
+        Distorted normalised coordinates.
+    d_xy : (N, 2, 2) ndarray
+        Jacobian of ``xyd`` with respect to ``xy``.
+    d_k : (N, 2, 8) ndarray
+        Jacobian of ``xyd`` with respect to ``k``.
+    """
+    k1, k2, p1, p2, k3, k4, k5, k6 = k
+    x, y = xy[:, 0], xy[:, 1]
+    r2 = x * x + y * y
+    r4 = r2 * r2
+    r6 = r4 * r2
+    num = 1 + k1 * r2 + k2 * r4 + k3 * r6
+    den = 1 + k4 * r2 + k5 * r4 + k6 * r6
+    rad = num / den
+    drad = ((k1 + 2 * k2 * r2 + 3 * k3 * r4) * den - num * (k4 + 2 * k5 * r2 + 3 * k6 * r4)) / den**2
+    xd = x * rad + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+    yd = y * rad + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+    n = x.shape[0]
+    d_xy = np.empty((n, 2, 2))
+    d_xy[:, 0, 0] = rad + 2 * x * x * drad + 2 * p1 * y + 6 * p2 * x
+    d_xy[:, 0, 1] = 2 * x * y * drad + 2 * p1 * x + 2 * p2 * y
+    d_xy[:, 1, 0] = 2 * x * y * drad + 2 * p1 * x + 2 * p2 * y
+    d_xy[:, 1, 1] = rad + 2 * y * y * drad + 6 * p1 * y + 2 * p2 * x
+    d_k = np.zeros((n, 2, 8))
+    for col, rp in ((0, r2), (1, r4), (4, r6)):
+        d_k[:, 0, col] = x * rp / den
+        d_k[:, 1, col] = y * rp / den
+    for col, rp in ((5, r2), (6, r4), (7, r6)):
+        d_k[:, 0, col] = -x * num * rp / den**2
+        d_k[:, 1, col] = -y * num * rp / den**2
+    d_k[:, 0, 2] = 2 * x * y
+    d_k[:, 1, 2] = r2 + 2 * y * y
+    d_k[:, 0, 3] = r2 + 2 * x * x
+    d_k[:, 1, 3] = 2 * x * y
+    return np.stack([xd, yd], axis=-1), d_xy, d_k
+
+
+class _BrownFamily(CameraModel):
+    """Shared code of the Brown-distortion pinhole models; ``_dist_index`` maps to k[8]."""
+
+    _dist_index: tuple[int, ...] = ()
+
+    def __init__(self, image_size, fx, fy, cx, cy, meta=None, **dist):
+        names = self.param_names[4:]
+        unknown = set(dist) - set(names)
+        if unknown:
+            raise TypeError(f"{self.name} has no parameters {sorted(unknown)}")
+        p = [fx, fy, cx, cy] + [float(dist.get(n, 0.0)) for n in names]
+        super().__init__(image_size, np.array(p, dtype=float), meta)
+
+    @property
+    def camera_matrix(self) -> np.ndarray:
+        """3x3 intrinsic matrix ``K``."""
+        fx, fy, cx, cy = self._p[:4]
+        return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
+
+    @property
+    def dist_coeffs(self) -> np.ndarray:
+        """Distortion coefficients in OpenCV order, as many as the model has."""
+        return np.array(self._p[4:], dtype=float)
+
+    def _k8(self, params):
+        k = np.zeros(8)
+        k[list(self._dist_index)] = params[4:]
+        return k
+
+    def _project(self, points_cam, params):
+        z = points_cam[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy = points_cam[:, :2] / z[:, None]
+        xyd, _, _ = distort_normalised(xy, self._k8(params))
+        out = xyd * params[None, :2] + params[None, 2:4]
+        out[~(z > 0)] = np.nan
+        return out
+
+    def project_jacobian(self, points_cam):
+        pts = np.asarray(points_cam, dtype=float).reshape(-1, 3)
+        p = self._p
+        X, Y, Z = pts.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy = pts[:, :2] / Z[:, None]
+            xyd, dxy, dk = distort_normalised(xy, self._k8(p))
+            f = p[:2]
+            px = xyd * f + p[2:4]
+            n = pts.shape[0]
+            dxy_dP = np.zeros((n, 2, 3))
+            dxy_dP[:, 0, 0] = 1 / Z
+            dxy_dP[:, 1, 1] = 1 / Z
+            dxy_dP[:, 0, 2] = -X / Z**2
+            dxy_dP[:, 1, 2] = -Y / Z**2
+        d_pts = f[None, :, None] * np.einsum("nij,njk->nik", dxy, dxy_dP)
+        d_par = np.zeros((n, 2, p.size))
+        d_par[:, 0, 0] = xyd[:, 0]
+        d_par[:, 1, 1] = xyd[:, 1]
+        d_par[:, 0, 2] = 1.0
+        d_par[:, 1, 3] = 1.0
+        d_par[:, :, 4:] = f[None, :, None] * dk[:, :, list(self._dist_index)]
+        bad = ~(Z > 0)
+        px[bad] = np.nan
+        return px, d_pts, d_par
+
+    def unproject(self, pixels):
+        px = np.asarray(pixels, dtype=float)
+        flat = px.reshape(-1, 2)
+        p = self._p
+        target = (flat - p[2:4]) / p[:2]
+        k = self._k8(p)
+        xy = target.copy()
+        for _ in range(50):  # Newton on the distortion map; converges in a few steps
+            xyd, dxy, _ = distort_normalised(xy, k)
+            r = xyd - target
+            det = dxy[:, 0, 0] * dxy[:, 1, 1] - dxy[:, 0, 1] * dxy[:, 1, 0]
+            sx = (dxy[:, 1, 1] * r[:, 0] - dxy[:, 0, 1] * r[:, 1]) / det
+            sy = (-dxy[:, 1, 0] * r[:, 0] + dxy[:, 0, 0] * r[:, 1]) / det
+            xy = xy - np.stack([sx, sy], axis=-1)
+            if np.nanmax(np.abs(r), initial=0.0) < 1e-14:
+                break
+        xyd, _, _ = distort_normalised(xy, k)
+        bad = ~np.all(np.abs(xyd - target) < 1e-9, axis=1)
+        rays = np.concatenate([xy, np.ones((xy.shape[0], 1))], axis=1)
+        rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+        rays[bad] = np.nan
+        return rays.reshape(px.shape[:-1] + (3,))
+
+
+@register_model
+class PinholeBrown(_BrownFamily):
+    """Pinhole + Brown distortion ``k1, k2, p1, p2, k3`` (OpenCV's 5-coefficient model).
+
+    With ``k3 = 0`` it is the model of Heikkilä and Silvén (1997).
+    """
+
+    name = "pinhole-brown"
+    param_names = _INTR + ("k1", "k2", "p1", "p2", "k3")
+    _dist_index = (0, 1, 2, 3, 4)
+
+
+@register_model
+class OpenCVRational(_BrownFamily):
+    """OpenCV's rational model: ``k1, k2, p1, p2, k3, k4, k5, k6`` (``CALIB_RATIONAL_MODEL``)."""
+
+    name = "opencv-rational"
+    param_names = _INTR + ("k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6")
+    _dist_index = (0, 1, 2, 3, 4, 5, 6, 7)

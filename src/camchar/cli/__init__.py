@@ -1,0 +1,61 @@
+"""The ``camchar`` command line (typer).
+
+Each command lives in its own module of this package and is registered below, so a
+newcomer finds ``camchar detect`` in ``cli/detect.py``. A module that fails to import
+(a feature under construction) does not take the whole CLI down.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Optional
+
+import typer
+
+from camchar import __version__
+from camchar.cli.common import state
+
+app = typer.Typer(
+    name="camchar",
+    help="Camera calibration and characterisation for machine-vision navigation.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"camchar {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only errors and requested output."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="More detail; tracebacks on errors."),
+    version: Optional[bool] = typer.Option(None, "--version", callback=_version, is_eager=True, help="Show the version."),
+) -> None:
+    state.quiet = quiet
+    state.verbose = verbose
+
+
+# (module, attribute): a typer.Typer sub-app named like the module, or a register(app) function.
+_COMMANDS = [
+    "synth", "detect", "calibrate", "convert", "ifov", "colour", "atmosphere", "led", "pose", "report", "demo",
+]
+
+for _name in _COMMANDS:
+    try:
+        _mod = importlib.import_module(f"camchar.cli.{_name}")
+    except ModuleNotFoundError as _e:
+        if _e.name != f"camchar.cli.{_name}":
+            raise
+        continue
+    _mod.register(app)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

@@ -1,0 +1,68 @@
+"""Atomic file writes: write to a temporary file beside the target, then rename.
+
+A reader never sees a half-written result, and an interrupted run leaves the old file intact.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from camchar.errors import OutputExistsError
+
+__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "check_writable", "json_default"]
+
+
+def check_writable(path: str | Path, force: bool = False) -> Path:
+    """Raise :class:`OutputExistsError` when ``path`` exists and ``force`` is false."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise OutputExistsError("exists; pass --force to overwrite it", path)
+    return path
+
+
+def atomic_write_bytes(path: str | Path, data: bytes, force: bool = True) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    path = check_writable(path, force)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def atomic_write_text(path: str | Path, text: str, force: bool = True) -> Path:
+    """Write UTF-8 ``text`` to ``path`` atomically."""
+    return atomic_write_bytes(path, text.encode("utf-8"), force=force)
+
+
+def json_default(obj: Any) -> Any:
+    """JSON encoder hook for numpy scalars and arrays and paths."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"cannot write {type(obj).__name__} as JSON")
+
+
+def atomic_write_json(path: str | Path, obj: Any, force: bool = True) -> Path:
+    """Write ``obj`` as indented JSON atomically (numpy values converted)."""
+    text = json.dumps(obj, indent=2, default=json_default, allow_nan=True) + "\n"
+    return atomic_write_text(path, text, force=force)
