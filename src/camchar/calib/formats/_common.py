@@ -1,0 +1,88 @@
+"""Helpers shared by the format modules: lazy model lookup and OpenCV-style parameter access."""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+from camchar.calib.model import MODELS, CameraModel, model_from_dict
+from camchar.errors import InputError
+
+#: camchar model name -> module that registers it (imported only when needed).
+_LAZY_MODULES = {"opencv-fisheye": "camchar.calib.fisheye", "mrcal": "camchar.calib.mrcal_model"}
+
+#: OpenCV distortion model names (the ``distortion_model`` key camchar writes).
+OPENCV_MODEL_NAMES = {"pinhole-brown": "plumb_bob", "opencv-rational": "rational_polynomial", "opencv-fisheye": "fisheye"}
+
+
+def make_model(d: dict) -> CameraModel:
+    """:func:`model_from_dict`, importing the module of a model that is registered lazily."""
+    name = d.get("model")
+    if name not in MODELS and name in _LAZY_MODULES:
+        try:
+            importlib.import_module(_LAZY_MODULES[name])
+        except ModuleNotFoundError:
+            raise InputError(f"lens model {name!r} needs {_LAZY_MODULES[name]}, which is not available") from None
+    return model_from_dict(d)
+
+
+def intrinsics_dist(model: CameraModel) -> tuple[str, np.ndarray, np.ndarray] | None:
+    """``(camchar name, K, dist)`` for a model expressible as OpenCV intrinsics, else None.
+
+    Works from ``to_dict()`` and parameter names, so models defined elsewhere (fisheye, mrcal
+    with an OpenCV lens model) need no import here.
+    """
+    d = model.to_dict()
+    name = d["model"]
+    p = d.get("params", {})
+    if name == "mrcal":
+        lm = d.get("lensmodel", "")
+        vec = np.asarray(list(p.values()) if isinstance(p, dict) else p, dtype=float)
+        target = {"LENSMODEL_OPENCV4": "pinhole-brown", "LENSMODEL_OPENCV5": "pinhole-brown",
+                  "LENSMODEL_OPENCV8": "opencv-rational", "LENSMODEL_PINHOLE": "pinhole-brown"}.get(lm)
+        if target is None:
+            return None
+        dist = vec[4:]
+        if target == "pinhole-brown":
+            dist = np.pad(dist, (0, 5 - dist.size))
+        return target, _K(*vec[:4]), dist
+    if name not in OPENCV_MODEL_NAMES or not isinstance(p, dict):
+        return None
+    names = {"pinhole-brown": ("k1", "k2", "p1", "p2", "k3"),
+             "opencv-rational": ("k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),
+             "opencv-fisheye": ("k1", "k2", "k3", "k4")}[name]
+    try:
+        K = _K(p["fx"], p["fy"], p["cx"], p["cy"])
+        dist = np.array([p[n] for n in names], dtype=float)
+    except KeyError:
+        return None
+    return name, K, dist
+
+
+def _K(fx, fy, cx, cy) -> np.ndarray:
+    return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]], dtype=float)
+
+
+def model_from_intrinsics(name: str, image_size, K: np.ndarray, dist: np.ndarray, meta=None, path=None) -> CameraModel:
+    """Build a camchar model from OpenCV ``K`` and distortion coefficients."""
+    K = np.asarray(K, dtype=float).reshape(3, 3)
+    dist = np.asarray(dist, dtype=float).ravel()
+    if abs(K[0, 1]) > 1e-12:
+        raise InputError(f"camera matrix has skew {K[0, 1]}; camchar models have none", path)
+    want = {"pinhole-brown": 5, "opencv-rational": 8, "opencv-fisheye": 4}[name]
+    if name == "pinhole-brown" and dist.size in (4, 5):
+        dist = np.pad(dist, (0, 5 - dist.size))
+    elif name == "opencv-rational" and dist.size in (5, 8):
+        dist = np.pad(dist, (0, 8 - dist.size))
+    if dist.size != want:
+        raise InputError(f"{name} needs {want} distortion coefficients, file has {dist.size}", path)
+    names = {"pinhole-brown": ("k1", "k2", "p1", "p2", "k3"),
+             "opencv-rational": ("k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),
+             "opencv-fisheye": ("k1", "k2", "k3", "k4")}[name]
+    params = {"fx": K[0, 0], "fy": K[1, 1], "cx": K[0, 2], "cy": K[1, 2]}
+    params.update({n: float(v) for n, v in zip(names, dist)})
+    d = {"model": name, "image_size": [int(image_size[0]), int(image_size[1])], "params": params}
+    if meta:
+        d["meta"] = meta
+    return make_model(d)

@@ -1,0 +1,392 @@
+"""Mfitvid image-calibration files ("imagecal"): reader, writer, and polynomial export.
+
+SYNOPSIS
+--------
+>>> from importlib.resources import files
+>>> from camchar.calib.formats.imagecal import read_imagecal, format_imagecal
+>>> src = files("camchar.pose") / "data" / "yellow_dot_first_order.imagecal.txt"
+>>> cal = read_imagecal(src)
+>>> len(cal.cameras), cal.cameras[0].n_terms, cal.cameras[0].origin
+(2, 10, (383.5, 287.5))
+>>> format_imagecal(cal) == src.read_text()
+True
+
+Layout (Hobbs 2003, as described in the study's file header)::
+
+    # ... comment lines first, each starting with '#'
+      NCAM      NCOEF  [more summary fields]
+      origin_col origin_row   (repeated for each camera)
+      incl_1 az_1  (for each camera)      <- coefficient of u
+      incl_2 az_2  ...                    <- coefficient of v
+      ... one line per coefficient; the constant a[0] = 0 is not written
+
+with ``u, v`` the direction-corrected column / row offsets from the origin and the higher
+terms (inferred) in :func:`camchar.calib.polyangle.monomial_exponents` order. The file stores
+neither the image size nor the direction signs: the reader takes the size from the origin
+(``2 * origin + 1``) unless told, and GIMP signs (column +1, row -1) unless told.
+
+A *non-polynomial* central model is exported by fitting the angle polynomial by least squares
+to the rays of a dense pixel grid (:func:`fit_polyangle`); its approximation error (max and
+RMS, in pixels and mrad) goes into the header comment and is returned to the caller.
+
+References
+----------
+- Hobbs, S. E. (2003). Target position and trajectory measurements by videogrammetry.
+  Cranfield College of Aeronautics Report 208.
+- camchar ``seed-notes.md`` section 3 (the study's example file).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from camchar.calib.model import CameraModel
+from camchar.calib.polyangle import PolyAngle, angles_from_rays, monomial_exponents, n_monomials
+from camchar.errors import InputError
+from camchar.io.atomic import atomic_write_text, check_writable
+
+__all__ = [
+    "ImagecalFile", "read_imagecal", "parse_imagecal", "format_imagecal", "write_imagecal",
+    "fit_polyangle", "imagecal_from_models", "HEADER_LINES",
+]
+
+#: Number of comment lines camchar writes (the study's file has 10).
+HEADER_LINES = 10
+
+_INDENT_SUMMARY = "  "
+_INDENT = "    "
+_SEP = "      "
+
+
+@dataclass
+class ImagecalFile:
+    """The content of one imagecal file.
+
+    Attributes
+    ----------
+    cameras : list of PolyAngle
+        One model per camera, in file order.
+    header : list of str
+        Comment lines (each starting with ``#``, no newline).
+    summary_extra : list of str
+        Summary-line fields after the two counts, kept verbatim.
+    tokens : dict
+        ``(line_index, field_index) -> text`` of each number as read, so an unchanged value is
+        written back character for character (``2.2E-3`` stays ``2.2E-3``).
+    approximation : list of dict
+        Per camera, the polynomial approximation error when the camera came from a fit
+        (empty dicts otherwise).
+    """
+
+    cameras: list[PolyAngle]
+    header: list[str] = field(default_factory=list)
+    summary_extra: list[str] = field(default_factory=list)
+    tokens: dict = field(default_factory=dict)
+    approximation: list[dict] = field(default_factory=list)
+
+
+# --- reading ------------------------------------------------------------------------------
+def _number(tok: str, path, lineno: int, what: str) -> float:
+    try:
+        v = float(tok)
+    except ValueError:
+        raise InputError(f"{what}: {tok!r} is not a number", path, lineno) from None
+    if not np.isfinite(v):
+        raise InputError(f"{what}: {tok!r} is not a finite number", path, lineno)
+    return v
+
+
+def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row_sign: int = -1) -> ImagecalFile:
+    """Parse imagecal text.
+
+    Parameters
+    ----------
+    text : str
+        File content.
+    path : str or Path, optional
+        Named in error messages.
+    image_size : (int, int), optional
+        ``(width, height)``; default ``round(2 * origin + 1)`` of the first camera.
+    col_sign, row_sign : {+1, -1}
+        Direction corrections (not stored in the file; GIMP pixels: +1, -1).
+
+    Returns
+    -------
+    ImagecalFile
+
+    Examples
+    --------
+    >>> t = "# one camera, first order\\n 1 2\\n 10 20\\n 0.0 1e-3\\n 2e-3 0.0\\n"
+    >>> cam = parse_imagecal(t).cameras[0]
+    >>> cam.az_coeffs.tolist(), cam.el_coeffs.tolist(), cam.image_size
+    ([0.001, 0.0], [0.0, 0.002], (21, 41))
+    """
+    lines = text.splitlines()
+    header: list[str] = []
+    i = 0
+    while i < len(lines) and lines[i].lstrip().startswith("#"):
+        header.append(lines[i])
+        i += 1
+    data = [(n + 1, ln) for n, ln in enumerate(lines) if n >= i and ln.strip()]
+    for n, ln in data:
+        if ln.lstrip().startswith("#"):
+            raise InputError("comment line after the data starts (all '#' lines must come first)", path, n)
+    if not data:
+        raise InputError("no summary line (number of cameras, number of coefficients) after the comments", path, len(lines) or None)
+    tokens: dict = {}
+    n0, summary = data[0]
+    f = summary.split()
+    if len(f) < 2:
+        raise InputError(f"summary line needs the number of cameras and of coefficients, found {len(f)} field(s)", path, n0)
+    try:
+        ncam, ncoef = int(f[0]), int(f[1])
+    except ValueError:
+        raise InputError(f"summary line: counts must be integers, got {f[0]!r} {f[1]!r}", path, n0) from None
+    if ncam < 1 or ncoef < 1:
+        raise InputError(f"summary line: need at least 1 camera and 1 coefficient, got {ncam} and {ncoef}", path, n0)
+    if len(data) < 2:
+        raise InputError("missing the origin line", path, n0)
+    n1, oline = data[1]
+    of = oline.split()
+    if len(of) != 2 * ncam:
+        raise InputError(f"origin line needs {2 * ncam} values (origin_col origin_row for {ncam} camera(s)), found {len(of)}", path, n1)
+    origins = [_number(t, path, n1, "origin") for t in of]
+    for k, t in enumerate(of):
+        tokens[(1, k)] = t
+    coef_lines = data[2:]
+    if len(coef_lines) != ncoef:
+        where = coef_lines[-1][0] if coef_lines else n1
+        raise InputError(f"summary line says {ncoef} coefficient lines, found {len(coef_lines)}", path, where)
+    el = np.zeros((ncam, ncoef))
+    az = np.zeros((ncam, ncoef))
+    for c, (n, ln) in enumerate(coef_lines):
+        cf = ln.split()
+        if len(cf) != 2 * ncam:
+            raise InputError(
+                f"coefficient line {c + 1} needs {2 * ncam} values (inclination, azimuth for {ncam} camera(s)), found {len(cf)}",
+                path, n,
+            )
+        for k, t in enumerate(cf):
+            v = _number(t, path, n, f"coefficient {c + 1}")
+            tokens[(2 + c, k)] = t
+            (el if k % 2 == 0 else az)[k // 2, c] = v
+    if image_size is None:
+        image_size = (int(round(2 * origins[0] + 1)), int(round(2 * origins[1] + 1)))
+        if image_size[0] <= 0 or image_size[1] <= 0:
+            raise InputError(f"cannot infer the image size from origin {origins[:2]}; give image_size", path, n1)
+    cams = []
+    for k in range(ncam):
+        try:
+            cams.append(PolyAngle(image_size, az[k], el[k], origin=(origins[2 * k], origins[2 * k + 1]),
+                                  col_sign=col_sign, row_sign=row_sign, meta={"source": str(path) if path else None, "camera": k}))
+        except InputError as e:
+            raise InputError(e.message, path, n1) from None
+    return ImagecalFile(cams, header, f[2:], tokens, [{} for _ in cams])
+
+
+def read_imagecal(path, image_size=None, col_sign: int = 1, row_sign: int = -1) -> ImagecalFile:
+    """Read an imagecal file (see :func:`parse_imagecal`); errors name the file and line."""
+    p = Path(str(path)) if not hasattr(path, "read_text") else path
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"cannot read imagecal file: {e}", path) from None
+    return parse_imagecal(text, path, image_size=image_size, col_sign=col_sign, row_sign=row_sign)
+
+
+# --- writing ------------------------------------------------------------------------------
+def _fmt(v: float) -> str:
+    """Shortest text that reads back to the same double (``-0.0`` kept)."""
+    return repr(float(v))
+
+
+def _tok(cal: ImagecalFile, key, v: float) -> str:
+    t = cal.tokens.get(key)
+    if t is not None:
+        try:
+            tv = float(t)
+            if tv == v and np.signbit(tv) == np.signbit(v):
+                return t
+        except ValueError:
+            pass
+    return _fmt(v)
+
+
+def _standard_signs(cam: PolyAngle) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients re-expressed for the file's column +1 / row -1 convention."""
+    ex = cam.exponents
+    fac = (float(cam.col_sign) ** ex[:, 0]) * (float(-cam.row_sign) ** ex[:, 1])
+    return cam.az_coeffs * fac, cam.el_coeffs * fac
+
+
+def format_imagecal(cal: ImagecalFile) -> str:
+    """Text of an imagecal file (inverse of :func:`parse_imagecal`)."""
+    cams = cal.cameras
+    if not cams:
+        raise InputError("an imagecal file needs at least one camera")
+    ncoef = max(c.n_terms for c in cams)
+    lines = list(cal.header)
+    for h in lines:
+        if not h.lstrip().startswith("#"):
+            raise InputError(f"imagecal header lines must start with '#': {h!r}")
+    lines.append(_INDENT_SUMMARY + _SEP.join([str(len(cams)), str(ncoef)] + list(cal.summary_extra)))
+    ov = []
+    for k, c in enumerate(cams):
+        ov += [_tok(cal, (1, 2 * k), c.origin[0]), _tok(cal, (1, 2 * k + 1), c.origin[1])]
+    lines.append(_INDENT + _SEP.join(ov))
+    coeffs = []
+    for c in cams:
+        a, b = _standard_signs(c)
+        coeffs.append((np.pad(a, (0, ncoef - a.size)), np.pad(b, (0, ncoef - b.size))))
+    for j in range(ncoef):
+        row = []
+        for k, (a, b) in enumerate(coeffs):
+            row += [_tok(cal, (2 + j, 2 * k), b[j]), _tok(cal, (2 + j, 2 * k + 1), a[j])]
+        lines.append(_INDENT + _SEP.join(row))
+    return "\n".join(lines) + "\n"
+
+
+def write_imagecal(path, cal: ImagecalFile, force: bool = False) -> Path:
+    """Write ``cal`` atomically; refuses to overwrite unless ``force``."""
+    check_writable(path, force)
+    return atomic_write_text(path, format_imagecal(cal), force=force)
+
+
+# --- polynomial approximation of any central model --------------------------------------
+def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> tuple[PolyAngle, dict]:
+    """Least-squares angle polynomial of ``order`` approximating a central camera model.
+
+    Rays of a dense pixel grid (every ``step_px`` pixels over the whole image) are turned
+    into azimuth / inclination and fitted with the monomials of the direction-corrected
+    offsets from the pixel that sees along the optical axis.
+
+    Parameters
+    ----------
+    model : CameraModel
+        Any central model.
+    order : int
+        Total degree (1 = angle per pixel, 3 = Mfitvid's usual cubic).
+    step_px : float
+        Grid spacing.
+
+    Returns
+    -------
+    poly : PolyAngle
+    error : dict
+        ``order``, ``n_terms``, ``n_samples``, ``max_px``, ``rms_px`` (reprojection of the
+        polynomial's rays through ``model``), ``max_mrad``, ``rms_mrad`` (angle between rays).
+
+    References
+    ----------
+    - Hobbs (2003), polynomial image calibration; camchar issue 3 ("central models to imagecal
+      by sampling rays over the image").
+
+    Examples
+    --------
+    >>> from camchar.calib import PinholeBrown
+    >>> cam = PinholeBrown((768, 576), fx=1000.0, fy=1000.0, cx=383.5, cy=287.5)
+    >>> poly, err = fit_polyangle(cam, order=3)
+    >>> round(poly.az_coeffs[0] * 1000, 3), round(err["max_px"], 2), round(err["rms_mrad"], 3)
+    (0.999, 0.91, 0.12)
+    >>> round(fit_polyangle(cam, order=1)[1]["max_px"], 1)  # angle-per-pixel: tens of px at 42 deg
+    18.6
+    """
+    if order < 1:
+        raise InputError(f"polynomial order must be at least 1, got {order}")
+    w, h = model.image_size
+    if isinstance(model, PolyAngle) and model.order <= order:
+        return model, {"order": model.order, "n_terms": model.n_terms, "n_samples": 0,
+                       "max_px": 0.0, "rms_px": 0.0, "max_mrad": 0.0, "rms_mrad": 0.0}
+    origin = np.asarray(model.project(np.array([0.0, 0.0, 1.0])), dtype=float)
+    if not np.all(np.isfinite(origin)):
+        raise InputError(f"{model.name}: the optical axis does not reach the image; cannot fit an angle polynomial")
+    cols = np.arange(0.0, w - 0.5, step_px)
+    rows = np.arange(0.0, h - 0.5, step_px)
+    cols = np.unique(np.append(cols, w - 1.0))
+    rows = np.unique(np.append(rows, h - 1.0))
+    cc, rr = np.meshgrid(cols, rows)
+    px = np.stack([cc.ravel(), rr.ravel()], axis=-1)
+    rays = model.unproject(px)
+    ok = np.all(np.isfinite(rays), axis=1) & (rays[:, 2] > 1e-6)
+    px, rays = px[ok], rays[ok]
+    nt = n_monomials(order)
+    if px.shape[0] < 3 * nt:
+        raise InputError(f"{model.name}: too few valid rays ({px.shape[0]}) to fit {nt} terms")
+    ang = angles_from_rays(rays)
+    template = PolyAngle((w, h), np.zeros(nt), np.zeros(nt), origin=tuple(origin))
+    uv = template.offsets(px)
+    ex = monomial_exponents(nt)
+    scale = max(w, h) / 2.0  # conditioning: solve in offsets / scale
+    M = (uv[:, :1] / scale) ** ex[None, :, 0] * (uv[:, 1:] / scale) ** ex[None, :, 1]
+    sol, *_ = np.linalg.lstsq(M, ang, rcond=None)
+    fac = scale ** ex.sum(axis=1)
+    az, el = sol[:, 0] / fac, sol[:, 1] / fac
+    poly = PolyAngle((w, h), az, el, origin=tuple(origin), meta={"approximates": model.name})
+    pr = poly.unproject(px)
+    dang = np.arccos(np.clip(np.sum(pr * rays, axis=1), -1.0, 1.0))
+    # Pixel equivalent: angle error over the local angular size of a pixel (robust where the
+    # model's own projection folds over outside its fitted domain).
+    rx = model.unproject(px + [1.0, 0.0])
+    ry = model.unproject(px + [0.0, 1.0])
+    ax = np.arccos(np.clip(np.sum(rx * rays, axis=1), -1.0, 1.0))
+    ay = np.arccos(np.clip(np.sum(ry * rays, axis=1), -1.0, 1.0))
+    dpx = dang / np.sqrt(ax * ay)
+    err = {
+        "order": order, "n_terms": nt, "n_samples": int(px.shape[0]),
+        "max_px": float(np.nanmax(dpx)), "rms_px": float(np.sqrt(np.nanmean(dpx**2))),
+        "max_mrad": float(dang.max() * 1e3), "rms_mrad": float(np.sqrt(np.mean(dang**2)) * 1e3),
+    }
+    return poly, err
+
+
+def _header(title: str, cams: list[PolyAngle], approx: list[dict]) -> list[str]:
+    ncoef = max(c.n_terms for c in cams)
+    lines = [
+        f"# Mfitvid image calibration written by camchar: {title}",
+        f"# Written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%dT%H:%M:%SZ')}; {len(cams)} camera(s), image {cams[0].image_size[0]} x {cams[0].image_size[1]} px",
+        "# Summary line: number of cameras, number of coefficients.",
+        "# Origin line: origin_col origin_row for each camera (pixels).",
+        "# Then one line per coefficient: per camera the inclination then the azimuth coefficient;",
+        f"# terms u, v, u^2, uv, v^2, u^3, ... ({ncoef} written), a[0] = 0 not written.",
+        "# u = col - origin_col (azimuth right), v = -(row - origin_row) (inclination up); radians.",
+    ]
+    for k, e in enumerate(approx):
+        if e and e.get("n_samples"):
+            lines.append(
+                f"# camera {k + 1}: order-{e['order']} fit to {e['n_samples']} rays of {e.get('source_model', 'the model')}: "
+                f"max {e['max_px']:.3g} px / {e['max_mrad']:.3g} mrad, RMS {e['rms_px']:.3g} px / {e['rms_mrad']:.3g} mrad"
+            )
+    if len(lines) > HEADER_LINES:  # keep the study's 10-line header: merge the error lines
+        extra = lines[HEADER_LINES - 1 :]
+        lines = lines[: HEADER_LINES - 1] + ["# " + "; ".join(x.lstrip("# ") for x in extra)]
+    while len(lines) < HEADER_LINES:
+        lines.append("#")
+    return lines
+
+
+def imagecal_from_models(models, order: int = 3, title: str | None = None, step_px: float = 4.0) -> ImagecalFile:
+    """An :class:`ImagecalFile` for one or more camera models.
+
+    Polynomial models are written as they are; any other central model is approximated by
+    :func:`fit_polyangle` of ``order`` and the error recorded in the header and in
+    ``approximation``.
+    """
+    if isinstance(models, CameraModel):
+        models = [models]
+    cams, approx = [], []
+    for m in models:
+        if isinstance(m, PolyAngle):
+            cams.append(m)
+            approx.append({})
+        else:
+            p, e = fit_polyangle(m, order=order, step_px=step_px)
+            e["source_model"] = m.name
+            cams.append(p)
+            approx.append(e)
+    title = title or ", ".join(sorted({m.name for m in models}))
+    return ImagecalFile(cams, _header(title, cams, approx), [], {}, approx)
+
