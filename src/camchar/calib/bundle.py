@@ -1,0 +1,282 @@
+"""Joint fit of a camera model and per-view board poses (bundle adjustment of one camera).
+
+The residual of a point is either its *pixel* error (projected minus observed) or, for the
+polynomial angle models, its *angle* error: the observed ray (the model applied to the observed
+pixel) against the predicted ray (the pose applied to the board point), as two tangent-plane
+components ``((az_o - az_p) cos el_p, el_o - el_p)`` whose norm is the angle between the rays.
+
+The Jacobian is analytic (each model's ``project_jacobian`` chained with the pose derivative of
+Gallego and Yezzi 2015) and block-sparse: a point's two rows touch the free model parameters
+and the six parameters of its own view only. It is passed to
+``scipy.optimize.least_squares`` as a CSR matrix, so the Levenberg-Marquardt-type trust-region
+solver never forms the dense problem.
+
+Uncertainties follow from the Jacobian at the optimum: ``cov = s^2 (J^T J)^-1`` with
+``s^2 = SSR / (m - n)`` (residual variance), marginalised over the poses.
+
+References
+----------
+- Triggs, B., McLauchlan, P., Hartley, R. and Fitzgibbon, A. (2000). Bundle adjustment - a
+  modern synthesis. Vision Algorithms: Theory and Practice, LNCS 1883, 298-372.
+- Gallego, G. and Yezzi, A. (2015). A compact formula for the derivative of a 3-D rotation in
+  exponential coordinates. J. Math. Imaging Vis. 51, 378-384.
+
+Examples
+--------
+>>> import numpy as np
+>>> from camchar.calib import PinholeBrown
+>>> from camchar.targets import Board
+>>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0)
+>>> poses = np.array([[0.1, -0.2, 0.0, -0.1, -0.07, 0.6], [-0.2, 0.1, 0.1, -0.1, -0.07, 0.7]])
+>>> data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses)
+>>> r, J, _ = evaluate(cam, poses, data)
+>>> float(np.abs(r).max()) < 1e-9, J.shape
+(True, (216, 21))
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import least_squares
+
+from camchar.calib.geometry import transform_jacobian, transform_points
+from camchar.calib.model import CameraModel
+from camchar.errors import InputError
+
+__all__ = ["CalibData", "evaluate", "fit_bundle", "covariance", "synthetic_data", "fit_poses"]
+
+
+@dataclass
+class CalibData:
+    """Observations of a target by one camera, flattened over views.
+
+    Attributes
+    ----------
+    image_size : (int, int)
+    view : (N,) int ndarray
+        Index into ``view_names`` of each observation.
+    point : (N,) int ndarray
+        Feature id on the target (``row * cols + col`` for boards).
+    object_points : (N, 3) ndarray
+        Target-frame positions (metres).
+    pixels : (N, 2) ndarray
+        Observed ``(col, row)``.
+    view_names : list of str
+    planar : bool
+        All target points have z = 0.
+    """
+
+    image_size: tuple[int, int]
+    view: np.ndarray
+    point: np.ndarray
+    object_points: np.ndarray
+    pixels: np.ndarray
+    view_names: list[str]
+    planar: bool = True
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_views(self) -> int:
+        return len(self.view_names)
+
+    @property
+    def n_points(self) -> int:
+        return int(self.view.size)
+
+    def views(self):
+        """Yield ``(index, mask)`` per view."""
+        for v in range(self.n_views):
+            yield v, self.view == v
+
+    def select(self, mask: np.ndarray) -> "CalibData":
+        """Keep the observations where ``mask`` is true (views keep their indices)."""
+        return CalibData(self.image_size, self.view[mask], self.point[mask], self.object_points[mask],
+                         self.pixels[mask], list(self.view_names), self.planar, dict(self.meta))
+
+    def subset_views(self, keep: np.ndarray) -> "CalibData":
+        """Only the views ``keep`` (indices), renumbered 0..len(keep)-1."""
+        keep = np.asarray(keep, dtype=int)
+        remap = -np.ones(self.n_views, dtype=int)
+        remap[keep] = np.arange(keep.size)
+        m = remap[self.view] >= 0
+        return CalibData(self.image_size, remap[self.view[m]], self.point[m], self.object_points[m],
+                         self.pixels[m], [self.view_names[i] for i in keep], self.planar, dict(self.meta))
+
+
+def synthetic_data(model: CameraModel, board, poses: np.ndarray, noise_px: float = 0.0, seed: int = 0,
+                   names: list[str] | None = None) -> CalibData:
+    """Project a board through ``model`` at ``poses`` (+ Gaussian pixel noise): test data with truth.
+
+    Points that fall outside the image are dropped, as a detector would miss them.
+    """
+    obj = board.object_points() if hasattr(board, "object_points") else np.asarray(board, float)
+    rng = np.random.default_rng(seed)
+    V = poses.shape[0]
+    view = np.repeat(np.arange(V), obj.shape[0])
+    pts = np.tile(obj, (V, 1))
+    px = model.project(transform_points(poses, view, pts))
+    px = px + rng.normal(0.0, noise_px, px.shape)
+    w, h = model.image_size
+    ok = np.all(np.isfinite(px), axis=1) & (px[:, 0] >= 0) & (px[:, 0] <= w - 1) & (px[:, 1] >= 0) & (px[:, 1] <= h - 1)
+    pid = np.tile(np.arange(obj.shape[0]), V)
+    return CalibData(model.image_size, view[ok], pid[ok], pts[ok], px[ok],
+                     names or [f"view{v:03d}" for v in range(V)], planar=bool(np.all(obj[:, 2] == 0)))
+
+
+# --- residuals and Jacobians --------------------------------------------------------------
+def _angle_parts(pc):
+    from camchar.calib.polyangle import angles_from_rays
+
+    ang = angles_from_rays(pc)
+    x, y, z = pc.T
+    rho2 = x * x + z * z
+    rho = np.sqrt(rho2)
+    r2 = rho2 + y * y
+    d = np.zeros((pc.shape[0], 2, 3))
+    d[:, 0, 0] = z / rho2
+    d[:, 0, 2] = -x / rho2
+    d[:, 1, 0] = y * x / (rho * r2)
+    d[:, 1, 1] = -rho / r2
+    d[:, 1, 2] = y * z / (rho * r2)
+    return ang, d
+
+
+def _residual_blocks(model, poses, data, kind):
+    """Residuals ``(N, 2)``, d r / d model params ``(N, 2, P)``, d r / d pose ``(N, 2, 6)``."""
+    pc, dpc = transform_jacobian(poses, data.view, data.object_points)
+    if kind == "pixel":
+        px, d_pts, d_par = model.project_jacobian(pc)
+        r = px - data.pixels
+        d_pose = np.einsum("nij,njk->nik", d_pts, dpc)
+        return r, d_par, d_pose
+    if kind == "angle":
+        ang_o, _, dpar_o = model.angles_jacobian(data.pixels)
+        ang_p, dang_p = _angle_parts(pc)
+        daz = np.angle(np.exp(1j * (ang_o[:, 0] - ang_p[:, 0])))  # wrapped to (-pi, pi]
+        c, s = np.cos(ang_p[:, 1]), np.sin(ang_p[:, 1])
+        r = np.stack([daz * c, ang_o[:, 1] - ang_p[:, 1]], axis=-1)
+        d_par = dpar_o.copy()
+        d_par[:, 0, :] *= c[:, None]
+        d_pc = np.empty((pc.shape[0], 2, 3))
+        d_pc[:, 0, :] = -c[:, None] * dang_p[:, 0, :] - (daz * s)[:, None] * dang_p[:, 1, :]
+        d_pc[:, 1, :] = -dang_p[:, 1, :]
+        d_pose = np.einsum("nij,njk->nik", d_pc, dpc)
+        return r, d_par, d_pose
+    raise InputError(f"unknown residual kind {kind!r}")
+
+
+def _sparse_jacobian(d_par, d_pose, view, n_views):
+    n, _, P = d_par.shape
+    nnz_row = P + 6
+    rows = 2 * n
+    idx = np.empty((n, 2, nnz_row), dtype=np.int64)
+    idx[:, :, :P] = np.arange(P)
+    idx[:, :, P:] = (P + 6 * view)[:, None, None] + np.arange(6)
+    data = np.concatenate([d_par, d_pose], axis=2)
+    indptr = np.arange(rows + 1, dtype=np.int64) * nnz_row
+    return sp.csr_matrix((data.reshape(-1), idx.reshape(-1), indptr), shape=(rows, P + 6 * n_views))
+
+
+def evaluate(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel",
+             free: np.ndarray | None = None):
+    """Residual vector ``(2N,)``, sparse Jacobian ``(2N, P_free + 6 V)`` and ``(N, 2)`` residuals.
+
+    Residuals are model minus observation in pixels (``kind="pixel"``) or the angle components
+    of the module docstring in radians (``kind="angle"``).
+    """
+    free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
+    r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
+    J = _sparse_jacobian(d_par[:, :, free], d_pose, data.view, data.n_views)
+    return r.reshape(-1), J, r
+
+
+def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel",
+               free: np.ndarray | None = None, max_nfev: int = 100, ftol: float = 1e-8):
+    """Levenberg-Marquardt-type fit of the free model parameters and all view poses.
+
+    Returns
+    -------
+    model : CameraModel
+        With the fitted parameters.
+    poses : (V, 6) ndarray
+    info : dict
+        ``nfev``, ``cost``, ``status``, ``message`` from ``least_squares``.
+    """
+    free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
+    p_all = model.params.copy()
+    nf = int(free.sum())
+    V = data.n_views
+    cache = {}
+
+    def unpack(x):
+        p = p_all.copy()
+        p[free] = x[:nf]
+        return model.with_params(p), x[nf:].reshape(V, 6)
+
+    def fun(x):
+        m, ps = unpack(x)
+        r, J, _ = evaluate(m, ps, data, kind, free)
+        if not np.all(np.isfinite(r)):
+            r = np.where(np.isfinite(r), r, 1e3)
+        cache["x"], cache["J"] = x.copy(), J
+        return r
+
+    def jac(x):
+        if "x" in cache and np.array_equal(cache["x"], x):
+            return cache["J"]
+        m, ps = unpack(x)
+        return evaluate(m, ps, data, kind, free)[1]
+
+    x0 = np.concatenate([p_all[free], np.asarray(poses, float).reshape(-1)])
+    sol = least_squares(fun, x0, jac=jac, method="trf", tr_solver="lsmr", x_scale="jac",
+                        ftol=ftol, xtol=1e-10, gtol=1e-10, max_nfev=max_nfev,
+                        tr_options={"atol": 1e-12, "btol": 1e-12})  # exact-enough inner solves
+    m, ps = unpack(sol.x)
+    return m, ps.copy(), {"nfev": int(sol.nfev), "cost": float(sol.cost), "status": int(sol.status),
+                          "message": str(sol.message)}
+
+
+def fit_poses(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:
+    """Refit only the view poses with the model fixed (used for held-out views)."""
+    free = np.zeros(model.params.size, bool)
+    _, ps, _ = fit_bundle(model, poses, data, kind, free, max_nfev=50)
+    return ps
+
+
+def covariance(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel",
+               free: np.ndarray | None = None):
+    """Covariance of the model parameters at the optimum, scaled by the residual variance.
+
+    Returns
+    -------
+    cov : (P, P) ndarray
+        Over *all* model parameters; rows and columns of fixed ones are NaN.
+    sigma2 : float
+        Residual variance per coordinate, ``SSR / (m - n)``.
+    cond : float
+        Condition number of the normal matrix (scaled), a warning sign when huge.
+    """
+    free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
+    r, J, _ = evaluate(model, poses, data, kind, free)
+    m, n = J.shape
+    dof = max(m - n, 1)
+    sigma2 = float(r @ r) / dof
+    JTJ = (J.T @ J).toarray()
+    d = np.sqrt(np.maximum(np.diag(JTJ), 1e-300))
+    Ns = JTJ / np.outer(d, d)
+    try:
+        inv = np.linalg.inv(Ns)
+        cond = float(np.linalg.cond(Ns))
+    except np.linalg.LinAlgError:
+        inv = np.linalg.pinv(Ns)
+        cond = float("inf")
+    C = inv / np.outer(d, d) * sigma2
+    P = model.params.size
+    cov = np.full((P, P), np.nan)
+    fi = np.flatnonzero(free)
+    nf = fi.size
+    cov[np.ix_(fi, fi)] = C[:nf, :nf]
+    return cov, sigma2, cond
