@@ -1,0 +1,195 @@
+"""Finding and loading the result files a report is built from.
+
+A results folder holds what the camchar commands wrote::
+
+    RESULTS/calibration/calibration.json      camchar calibrate ... --out RESULTS/calibration
+    RESULTS/calibration/detections.json       (views, for the contact sheet and coverage map)
+    RESULTS/calibration-dots/calibration.json  any further calibration-* folder: another set
+    RESULTS/colour/colour.json                camchar colour ... --out RESULTS/colour
+    RESULTS/visibility/visibility.json        camchar led choose ... --out RESULTS/visibility
+    RESULTS/skipped.json                      steps a pipeline (camchar demo) could not run
+
+The files may also sit directly in ``RESULTS``. Nothing is recomputed here: each file is read,
+its schema checked, and anything unreadable is put on the ``skipped`` list with the reason.
+
+Examples
+--------
+>>> import tempfile, json
+>>> from pathlib import Path
+>>> d = Path(tempfile.mkdtemp())
+>>> (d / "colour").mkdir()
+>>> _ = (d / "colour" / "colour.json").write_text("{not json")
+>>> r = load_results(d)
+>>> r.colour is None, r.skipped[0].part
+(True, 'colour')
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from camchar.errors import InputError
+
+__all__ = ["Skipped", "CalibrationResult", "Results", "load_results", "SCHEMAS", "FILL_COMMANDS"]
+
+SCHEMAS = {
+    "calibration": "camchar.calibration/1",
+    "colour": "camchar.colour/1",
+    "visibility": "camchar.visibility/1",
+    "skipped": "camchar.skipped/1",
+}
+
+#: What command fills each part of the report (printed where a section has no data).
+FILL_COMMANDS = {
+    "calibration": "camchar calibrate IMAGES --pattern chessboard --cols 9 --rows 6 --spacing 0.026 "
+                   "--out RESULTS/calibration",
+    "colour": "camchar colour IMAGES ... --out RESULTS/colour",
+    "visibility": "camchar led choose --altitude-km 5 --range-m 300 --background day "
+                  "--camera-model RESULTS/calibration/<model>.cameramodel --out RESULTS/visibility",
+}
+
+
+@dataclass
+class Skipped:
+    """A part of the report that could not be built, and why."""
+
+    part: str
+    reason: str
+    path: str | None = None
+
+    def line(self) -> str:
+        where = f" ({self.path})" if self.path else ""
+        return f"{self.part}{where}: {self.reason}"
+
+
+@dataclass
+class CalibrationResult:
+    """One calibration folder: ``calibration.json`` and, when present, its detections."""
+
+    name: str
+    path: Path
+    data: dict[str, Any]
+    detections: Any = None  # camchar.detect.result.DetectionSet or None
+    detections_path: Path | None = None
+
+    @property
+    def models(self) -> dict[str, dict]:
+        return self.data.get("models") or {}
+
+
+@dataclass
+class Results:
+    """Everything found in a results folder."""
+
+    root: Path
+    calibrations: list[CalibrationResult] = field(default_factory=list)
+    colour: dict | None = None
+    colour_path: Path | None = None
+    visibility: dict | None = None
+    visibility_path: Path | None = None
+    skipped: list[Skipped] = field(default_factory=list)
+
+    @property
+    def empty(self) -> bool:
+        return not (self.calibrations or self.colour or self.visibility)
+
+
+def _read_json(path: Path, part: str, schema: str | None, skipped: list[Skipped]) -> dict | None:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        skipped.append(Skipped(part, f"cannot read: {e.strerror}", str(path)))
+        return None
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as e:
+        skipped.append(Skipped(part, f"not valid JSON ({e.msg} at line {e.lineno})", str(path)))
+        return None
+    if not isinstance(d, dict):
+        skipped.append(Skipped(part, "not a JSON object", str(path)))
+        return None
+    if schema is not None and d.get("schema") != schema:
+        skipped.append(Skipped(part, f"schema is {d.get('schema')!r}, expected {schema!r}", str(path)))
+        return None
+    return d
+
+
+def _check_calibration(d: dict) -> str | None:
+    """Reason the calibration summary cannot be used, or None."""
+    models = d.get("models")
+    if not isinstance(models, dict):
+        return "has no 'models' table"
+    if not d.get("image_size"):
+        return "has no 'image_size'"
+    for name, m in models.items():
+        if not isinstance(m, dict):
+            return f"model {name!r} is not an object"
+    return None
+
+
+def _find(root: Path, sub: str, filename: str) -> Path | None:
+    for p in (root / sub / filename, root / filename):
+        if p.is_file():
+            return p
+    return None
+
+
+def load_results(root: str | Path) -> Results:
+    """Read every result file under ``root``; corrupt parts go to ``Results.skipped``.
+
+    Raises
+    ------
+    InputError
+        When ``root`` is not a folder.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise InputError("results folder not found (give the folder the camchar commands wrote into)", root)
+    res = Results(root=root)
+    sk = res.skipped
+
+    cal_paths: list[tuple[str, Path]] = []
+    if (root / "calibration.json").is_file():
+        cal_paths.append(("calibration", root / "calibration.json"))
+    for sub in sorted(root.glob("calibration*/"), key=lambda p: (p.name != "calibration", p.name)):
+        f = sub / "calibration.json"
+        if f.is_file():
+            cal_paths.append((sub.name, f))
+        elif sub.is_dir():
+            sk.append(Skipped(sub.name, "folder has no calibration.json", str(sub)))
+    for name, f in cal_paths:
+        d = _read_json(f, name, SCHEMAS["calibration"], sk)
+        if d is None:
+            continue
+        why = _check_calibration(d)
+        if why:
+            sk.append(Skipped(name, why, str(f)))
+            continue
+        cr = CalibrationResult(name, f, d)
+        det = f.parent / "detections.json"
+        if det.is_file():
+            try:
+                from camchar.detect.result import load_detections
+
+                cr.detections = load_detections(det)
+                cr.detections_path = det
+            except InputError as e:
+                sk.append(Skipped(f"{name} detections", e.message, str(det)))
+        res.calibrations.append(cr)
+
+    for part in ("colour", "visibility"):
+        f = _find(root, part, f"{part}.json")
+        if f is not None:
+            d = _read_json(f, part, SCHEMAS[part], sk)
+            setattr(res, part, d)
+            setattr(res, f"{part}_path", f if d is not None else None)
+
+    f = root / "skipped.json"
+    if f.is_file():
+        d = _read_json(f, "skipped.json", SCHEMAS["skipped"], sk)
+        for item in (d or {}).get("skipped", []):
+            sk.append(Skipped(str(item.get("part", "?")), str(item.get("reason", "")), item.get("path")))
+    return res

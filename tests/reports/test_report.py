@@ -1,0 +1,145 @@
+"""The PDF report: sections, tables and numbers equal to the result files; partial folders; CLI."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pypdf import PdfReader
+from typer.testing import CliRunner
+
+from camchar.cli import app
+from camchar.reports import build_report, load_results
+from camchar.reports.sections import fmt_num, fmt_px, fmt_std
+
+runner = CliRunner()
+
+
+def pdf_text(path: Path) -> str:
+    return " ".join(re.sub(r"\s+", " ", p.extract_text() or "") for p in PdfReader(str(path)).pages)
+
+
+def test_report_has_sections_tables_and_the_files_numbers(results_dir, tmp_path):
+    out = build_report(results_dir, tmp_path / "r.pdf")
+    assert out.complete, [s.line() for s in out.skipped]
+    text = pdf_text(out.path)
+    for heading in ("1 Summary", "2 Data", "3 Geometry", "4 Model comparison",
+                    "Appendix A: Mfitvid image-calibration files"):
+        assert heading in text
+    cal = json.loads((results_dir / "calibration" / "calibration.json").read_text())
+    heik = cal["models"]["heikkila"]
+    # the one-sentence accuracy, from the file
+    assert f"RMS reprojection error {fmt_px(heik['rms_per_point_px'])} px per point" in text
+    assert f"cross-validation RMS {fmt_px(heik['cv_rms_px'])} px" in text
+    # parameter table: every value and standard deviation as stored
+    for name, v, s in zip(heik["param_names"], heik["params"], heik["param_std"]):
+        assert re.search(rf"{re.escape(name)} {re.escape(fmt_num(v))} {re.escape(fmt_std(s))}", text), name
+    # comparison table rows hold the comparison entries of the file
+    for row in cal["comparison"]:
+        assert fmt_px(row["rms_per_point_px"]) in text
+    assert "4.321" in text  # poly1's RMS, stored (not recomputed from its residuals, which say 0.26)
+    # data: views found / used / rejected
+    assert "Views: 6 found, 5 used" in text and "no chessboard found" in text
+    # warnings from the file, and the poly model's own warning
+    assert "image corners not covered" in text and "first order cannot follow" in text
+    # the imagecal file printed verbatim (spacing kept, so compare whitespace-normalised lines)
+    imagecal = (results_dir / "calibration" / "poly1.imagecal.txt").read_text()
+    for line in imagecal.splitlines():
+        assert re.sub(r"\s+", " ", line).strip() in text
+    # sections without data name the command that fills them
+    assert "camchar colour" in text and "camchar led choose" in text
+
+
+def test_outliers_and_correlations_are_shown(results_dir, tmp_path):
+    text = pdf_text(build_report(results_dir, tmp_path / "r.pdf").path)
+    assert "Outliers rejected: 1" in text and "view03" in text
+    assert "fx-fy +0.970" in text
+
+
+def test_corrupt_calibration_gives_report_with_skipped_list(results_dir, tmp_path):
+    (results_dir / "calibration" / "calibration.json").write_text('{"schema": "camchar.calibration/1", ')
+    (results_dir / "colour").mkdir()
+    (results_dir / "colour" / "colour.json").write_text(json.dumps({
+        "schema": "camchar.colour/1", "created": "2026-12-12T21:00:00Z",
+        "recommendation": "on this camera, find the LED by brightness > 240",
+        "summary": [{"camera": "eyecam", "R_mean": 228.8, "G_mean": 222.5, "B_mean": 219.4}]}))
+    r = runner.invoke(app, ["report", str(results_dir), "-o", str(tmp_path / "r.pdf")])
+    assert r.exit_code == 1, r.output
+    text = pdf_text(tmp_path / "r.pdf")
+    assert "Skipped" in text and "not valid JSON" in text and "calibration.json" in text
+    assert "5 Colour response" in text and "brightness > 240" in text and "228.8" in text
+    assert "3 Geometry" not in text
+
+
+def test_wrong_schema_and_unreadable_detections_are_skipped(results_dir, tmp_path):
+    p = results_dir / "calibration" / "calibration.json"
+    d = json.loads(p.read_text())
+    (results_dir / "calibration" / "detections.json").write_text("[]")
+    p.write_text(json.dumps(d))
+    (results_dir / "visibility").mkdir()
+    (results_dir / "visibility" / "visibility.json").write_text(json.dumps({"schema": "something/9"}))
+    out = build_report(results_dir, tmp_path / "r.pdf")
+    parts = {s.part: s.reason for s in out.skipped}
+    assert "calibration detections" in parts and "schema" in parts["visibility"]
+    text = pdf_text(out.path)
+    assert "3 Geometry" in text  # the calibration itself was still reported
+    assert "No detections.json" in text or "contact sheet" not in text.lower()
+
+
+def test_cli_complete_exit_0_and_no_overwrite_without_force(results_dir, tmp_path):
+    out = tmp_path / "r.pdf"
+    r = runner.invoke(app, ["report", str(results_dir), "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)
+    assert info["pages"] == len(PdfReader(str(out)).pages) and info["skipped"] == []
+    before = out.stat().st_mtime_ns
+    r = runner.invoke(app, ["report", str(results_dir), "-o", str(out)])
+    assert r.exit_code == 2 and "--force" in r.output
+    assert out.stat().st_mtime_ns == before
+    r = runner.invoke(app, ["report", str(results_dir), "-o", str(out), "--force", "--title", "Yellow dot"])
+    assert r.exit_code == 0 and "Yellow dot" in pdf_text(out)
+
+
+def test_cli_empty_or_missing_folder_is_an_error(tmp_path):
+    r = runner.invoke(app, ["report", str(tmp_path), "-o", str(tmp_path / "r.pdf")])
+    assert r.exit_code == 2 and "no camchar result files" in r.output
+    assert not (tmp_path / "r.pdf").exists()
+    r = runner.invoke(app, ["report", str(tmp_path / "nope"), "-o", str(tmp_path / "r.pdf")])
+    assert r.exit_code == 2 and "not found" in r.output
+
+
+def test_files_directly_in_results_folder_are_found(results_dir, tmp_path):
+    flat = tmp_path / "flat"
+    shutil.copytree(results_dir / "calibration", flat)
+    res = load_results(flat)
+    assert [c.name for c in res.calibrations] == ["calibration"] and res.calibrations[0].detections is not None
+
+
+def test_skipped_json_from_a_pipeline_is_listed(results_dir, tmp_path):
+    (results_dir / "skipped.json").write_text(json.dumps({"schema": "camchar.skipped/1", "skipped": [
+        {"part": "visibility", "reason": "camchar.atmosphere has no led choose yet"}]}))
+    out = build_report(results_dir, tmp_path / "r.pdf")
+    assert not out.complete
+    assert "has no led choose yet" in pdf_text(out.path)
+
+
+def test_pages_render_to_png(results_dir, tmp_path):
+    exe = shutil.which("pdftoppm")
+    if exe is None:
+        pytest.skip("pdftoppm not installed (Debian package poppler-utils): PDF rendering not checked")
+    out = build_report(results_dir, tmp_path / "r.pdf")
+    subprocess.run([exe, "-r", "40", "-png", "-f", "1", "-l", "3", str(out.path), str(tmp_path / "pg")],
+                   check=True, timeout=60)
+    pngs = sorted(tmp_path.glob("pg-*.png"))
+    assert len(pngs) == 3
+    import cv2
+
+    for p in pngs:
+        im = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+        assert im.shape[0] > im.shape[1]  # A4 portrait
+        assert (im < 128).mean() > 0.005  # something is drawn on every page
