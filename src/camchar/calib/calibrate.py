@@ -1,0 +1,332 @@
+"""One calibration run: every requested model fitted to the same observations, and compared.
+
+SYNOPSIS
+--------
+>>> import numpy as np
+>>> from camchar.calib import PinholeBrown
+>>> from camchar.calib.bundle import synthetic_data
+>>> from camchar.targets import Board
+>>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=321.0, cy=238.0, k1=-0.2, k2=0.05)
+>>> rng = np.random.default_rng(1)
+>>> poses = np.array([[*rng.normal(0, 0.35, 3), -0.1, -0.07, rng.uniform(0.35, 0.6)] for _ in range(10)])
+>>> data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses, noise_px=0.2)
+>>> res = calibrate(data, ["heikkila", "poly3", "opencv5"])
+>>> sorted(res.fits), res.recommended["model"] in res.fits
+(['heikkila', 'opencv5', 'poly3'], True)
+>>> abs(res.fits["heikkila"].rms_per_coordinate_px - 0.2) < 0.02
+True
+
+The pipeline: (1) screen views (too few, collinear or duplicate points); (2) closed-form start
+(Zhang or DLT); (3) Heikkilä's fit with robust outlier rejection (points beyond ``k`` robust
+sigmas, sigma from the median absolute residual), whose surviving points every other model
+uses so all compare on the same data; (4) each requested model from its registry entry in
+:data:`FITS`, seeded from Heikkilä; (5) per fit: covariance, residuals, observability warnings,
+field of view, leave-views-out cross-validation; (6) the comparison table and the pairwise
+projection differences.
+
+References
+----------
+- Heikkilä, J. and Silvén, O. (1997). A four-step camera calibration procedure with implicit
+  image correction. CVPR 1997.
+- Hobbs, S. E. (2003). Cranfield College of Aeronautics Report 208.
+- Kogan, D. mrcal documentation (projection uncertainty, differencing, cross-validation).
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from typing import Callable
+
+import numpy as np
+
+from camchar.calib.bundle import CalibData, covariance, evaluate, fit_poses
+from camchar.calib.diagnostics import observability_warnings, projection_diff
+from camchar.calib.heikkila1997 import Fitted, calibrate_heikkila1997, closed_form_start
+from camchar.calib.inputs import screen_views
+from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
+from camchar.calib.result import CalibrationResult, FitResult
+from camchar.errors import InputError
+
+__all__ = ["calibrate", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "parse_models", "finish_fit"]
+
+DEFAULT_MODELS = ("heikkila", "poly1", "poly3", "opencv5")
+ALL_MODELS = ("heikkila", "poly1", "poly3", "opencv5", "opencv8", "fisheye", "mrcal-opencv8", "mrcal-splined")
+
+#: Outlier threshold in robust sigmas (per coordinate; 5 sigma: ~4e-6 false drops per point).
+OUTLIER_K = 5.0
+
+
+def _fit_heikkila(data, start, opts):
+    return calibrate_heikkila1997(data, start=opts.get("closed_form"))
+
+
+def _fit_poly(order):
+    def fit(data, start, opts):
+        return fit_polyangle(data, order, start)
+    return fit
+
+
+def _fit_cv(method):
+    def fit(data, start, opts):
+        from camchar.calib.opencv_fits import fit_opencv
+        return fit_opencv(data, method, start)
+    return fit
+
+
+def _fit_mrcal(kind):
+    def fit(data, start, opts):
+        from camchar.calib.mrcal_fit import fit_mrcal
+        return fit_mrcal(data, kind, start, **opts.get("mrcal", {}))
+    return fit
+
+
+#: Registry: model name -> fit(data, start=(model, poses), opts) -> Fitted. ``polyN`` is built on demand.
+FITS: dict[str, Callable] = {
+    "heikkila": _fit_heikkila,
+    "poly1": _fit_poly(1),
+    "poly3": _fit_poly(3),
+    "opencv5": _fit_cv("opencv5"),
+    "opencv8": _fit_cv("opencv8"),
+    "fisheye": _fit_cv("fisheye"),
+    "mrcal-opencv8": _fit_mrcal("opencv8"),
+    "mrcal-splined": _fit_mrcal("splined"),
+}
+
+
+def _fitter(name: str):
+    if name in FITS:
+        return FITS[name]
+    m = re.fullmatch(r"poly(\d+)", name)
+    if m and 1 <= int(m.group(1)) <= 9:
+        return _fit_poly(int(m.group(1)))
+    raise InputError(f"unknown model {name!r}; known: {', '.join(FITS)}, polyN (N = 1..9), all")
+
+
+def parse_models(spec: str | None, order: int | None = None) -> list[str]:
+    """Model names from ``--models`` (comma list or ``all``) and ``--order N`` (adds ``polyN``)."""
+    if not spec:
+        names = list(DEFAULT_MODELS)
+    else:
+        names = []
+        for s in spec.split(","):
+            s = s.strip()
+            if not s:
+                continue
+            names.extend(ALL_MODELS if s == "all" else [s])
+    if order is not None:
+        if not 1 <= order <= 9:
+            raise InputError(f"--order must be 1..9, got {order}")
+        names.append(f"poly{order}")
+    out = list(dict.fromkeys(names))
+    for n in out:
+        _fitter(n)
+    return out
+
+
+def _residuals(fitted: Fitted, data: CalibData | None = None, poses=None):
+    data = fitted.data if data is None else data
+    poses = fitted.poses if poses is None else poses
+    _, _, r = evaluate(fitted.model, poses, data, fitted.kind, fitted.free)
+    if fitted.kind == "angle":
+        # predicted minus observed, in pixel equivalents; unweighted azimuth difference
+        ang_o = fitted.model.angles(data.pixels)
+        dang = np.stack([-r[:, 0] / np.cos(ang_o[:, 1] - r[:, 1]), -r[:, 1]], axis=-1)
+        return angle_residuals_to_px(fitted.model, data.pixels, dang), r
+    return r, None
+
+
+def _robust_outliers(res_px: np.ndarray, k: float = OUTLIER_K):
+    sigma = 1.4826 * np.median(np.abs(res_px))
+    norm = np.linalg.norm(res_px, axis=1)
+    return norm > k * max(sigma, 1e-6), sigma, norm
+
+
+def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
+    data = fitted.data
+    V = data.n_views
+    if V < 6:
+        return None, 0
+    k = min(folds, V // 2)
+    order = np.arange(V)
+    errs = []
+    fit = _fitter(name)
+    for f in range(k):
+        test = order[f::k]
+        train = np.setdiff1d(order, test)
+        dtr = data.subset_views(train)
+        o = dict(opts)
+        if name == "heikkila":
+            m = fitted.model
+            K = np.array([[m.params[0], 0, m.params[2]], [0, m.params[1], m.params[3]], [0, 0, 1.0]])
+            o["closed_form"] = (K, fitted.poses[train], "warm")
+        try:
+            ft = fit(dtr, (fitted.model, fitted.poses[train]), o)
+        except Exception:  # noqa: BLE001 - a fold that fails is left out of the estimate
+            continue
+        dte = data.subset_views(test)
+        ps = fit_poses(ft.model, fitted.poses[test], dte, ft.kind)
+        held = Fitted(ft.model, ps, dte, ft.kind, ft.free)
+        rpx, _ = _residuals(held)
+        errs.append(np.sum(rpx**2, axis=1))
+    if not errs:
+        return None, 0
+    return float(np.sqrt(np.mean(np.concatenate(errs)))), len(errs)
+
+
+def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None, cross_validate: bool = True) -> FitResult:
+    """Covariance, residuals, warnings and cross-validation for one :class:`Fitted`."""
+    fit_time = time.perf_counter() - t0
+    cov, sigma2, cond = covariance(fitted.model, fitted.poses, fitted.data, fitted.kind, fitted.free)
+    rpx, rrad = _residuals(fitted)
+    sd = np.sqrt(np.abs(np.diag(cov)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    warns = observability_warnings(fitted.model, fitted.poses, fitted.data, cov, corr)
+    if not np.isfinite(cond) or cond > 1e15:
+        warns.append("the normal matrix is singular: some parameters are not determined by these data")
+    cv, nf = _cross_validate(name, fitted, opts) if cross_validate else (None, 0)
+    extra = dict(fitted.extra)
+    if fitted.kind == "angle":
+        extra["ifov_rad_per_px"] = {"azimuth": float(fitted.model.params[0]),
+                                    "inclination": float(fitted.model.params[fitted.model.n_terms + 1])}
+    return FitResult(name, fitted.model, fitted.poses, fitted.data, fitted.kind, fitted.free, rpx, rrad, cov,
+                     sigma2, list(outliers or []), warns, cv, nf, fit_time, {}, extra)
+
+
+def _summary_row(fr: FitResult) -> dict:
+    m = fr.model
+    if fr.kind == "angle":
+        n = m.n_terms
+        fx, fy = 1 / m.params[0], 1 / m.params[n + 1]
+        cx, cy = m.origin
+    else:
+        fx, fy, cx, cy = (float(v) for v in m.params[:4])
+    return {"model": fr.name, "lens_model": m.name, "n_params": int(fr.free.sum()),
+            "rms_per_point_px": fr.rms_per_point_px, "rms_per_coordinate_px": fr.rms_per_coordinate_px,
+            "rms_angle_rad": fr.rms_angle_rad, "cv_rms_px": fr.cv_rms_px,
+            "fx": float(fx), "fy": float(fy), "cx": float(cx), "cy": float(cy),
+            "fov_deg": m.field_of_view_deg(), "max_diff_px": {}}
+
+
+def _recommend(fits: dict[str, FitResult]) -> dict | None:
+    if not fits:
+        return None
+    score = {n: (f.cv_rms_px if f.cv_rms_px is not None else f.rms_per_point_px) for n, f in fits.items()}
+    best = min(score.values())
+    # Among models within 5 % of the best, the one with fewest parameters.
+    near = [n for n, s in score.items() if s <= 1.05 * best]
+    pick = min(near, key=lambda n: (fits[n].free.sum(), score[n]))
+    what = "cross-validated" if fits[pick].cv_rms_px is not None else "fitted"
+    return {"model": pick, "reason": f"{pick} has the lowest {what} RMS ({score[pick]:.3f} px per point) "
+            f"among models within 5 % of the best, with the fewest parameters ({int(fits[pick].free.sum())})"}
+
+
+def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
+              cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
+              on_model: Callable[[str], None] | None = None) -> CalibrationResult:
+    """Fit every model in ``models`` to ``data`` and compare them.
+
+    Parameters
+    ----------
+    data : CalibData
+        Observations (``data.meta["board"]`` holds the board when known).
+    models : sequence of str
+        Names from :data:`FITS` or ``polyN``.
+    rejected : list of dict, optional
+        Views left out before this call (``{image, reason}``), carried into the summary.
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    InputError
+        Fewer than three usable views, or geometry from which nothing can be determined.
+    """
+    opts = dict(opts or {})
+    rejected = list(rejected or [])
+    n_total = n_views_total if n_views_total is not None else data.n_views + len(rejected)
+    data, dropped = screen_views(data)
+    rejected += dropped
+    src = data.meta.get("source")
+    if data.n_views < 3:
+        why = "; ".join(f"{r['image']}: {r['reason']}" for r in rejected[:5])
+        raise InputError(f"only {data.n_views} usable view(s); calibration needs at least 3"
+                         + (f" (left out: {why})" if why else ""), src)
+    models = list(models)
+    for n in models:
+        _fitter(n)
+    t0 = time.perf_counter()
+    try:
+        start = closed_form_start(data)
+    except np.linalg.LinAlgError:
+        raise InputError("degenerate geometry: the closed-form start failed (are the views all alike?)", src) from None
+    opts["closed_form"] = start
+    heik = calibrate_heikkila1997(data, start=start)
+    if not np.all(np.isfinite(heik.model.params)):
+        raise InputError("degenerate geometry: the fit did not converge", src)
+    # Robust screening: points far beyond the residual spread of Heikkilä's fit.
+    outliers = []
+    for _ in range(2):
+        rpx, _ = _residuals(heik)
+        bad, sigma, norm = _robust_outliers(rpx)
+        if not bad.any():
+            break
+        d = heik.data
+        for i in np.flatnonzero(bad):
+            outliers.append({"view": d.view_names[d.view[i]], "point": int(d.point[i]),
+                             "residual_px": float(norm[i]),
+                             "reason": f"residual {norm[i]:.2f} px > {OUTLIER_K:g} x robust sigma {sigma:.3f} px "
+                                       "(median absolute residual) in the Heikkilä screening fit"})
+        keep = ~bad
+        data = data.select(keep)
+        start = (start[0], heik.poses, start[2])
+        opts["closed_form"] = start
+        heik = calibrate_heikkila1997(data, start=start)
+    heik_time = time.perf_counter() - t0
+    _, _, cond = covariance(heik.model, heik.poses, heik.data, "pixel", heik.free)
+    if not np.isfinite(cond) or cond > 1e16:
+        raise InputError("degenerate geometry: the views do not determine the camera (all boards in one "
+                         "plane or pose?)", src)
+    res = CalibrationResult(data.image_size, data.meta.get("board"), {
+        "source": src or "", "n_views_total": int(n_total), "n_views_used": int(data.n_views),
+        "n_points_used": int(data.n_points), "rejected": rejected, "n_outliers": len(outliers),
+    })
+    for name in models:
+        if on_model:
+            on_model(name)
+        t1 = time.perf_counter()
+        try:
+            if name == "heikkila":
+                fitted, t1 = heik, time.perf_counter() - heik_time
+            else:
+                fitted = _fitter(name)(heik.data if name != "heikkila" else data, (heik.model, heik.poses), opts)
+            fr = finish_fit(name, fitted, t1, opts, outliers, cross_validate)
+        except InputError as e:
+            res.warnings.append(f"{name}: not fitted: {e.message}")
+            continue
+        except ImportError as e:
+            res.warnings.append(f"{name}: not fitted: {e}")
+            continue
+        res.fits[name] = fr
+    if outliers:
+        res.warnings.append(f"{len(outliers)} point(s) dropped as outliers (see each model's 'outliers')")
+    if len(rejected):
+        res.warnings.append(f"{len(rejected)} view(s) left out (see data.rejected)")
+    _compare(res)
+    return res
+
+
+def _compare(res: CalibrationResult) -> None:
+    rows = {n: _summary_row(f) for n, f in res.fits.items()}
+    names = list(res.fits)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            d = projection_diff(res.fits[a].model, res.fits[b].model)
+            res.model_diff.append({"a": a, "b": b, **d})
+            rows[a]["max_diff_px"][b] = d["max_px"]
+            rows[b]["max_diff_px"][a] = d["max_px"]
+    res.comparison = list(rows.values())
+    res.recommended = _recommend(res.fits)

@@ -1,0 +1,111 @@
+"""Diagnostics of a calibration: observability warnings and projection differences between models.
+
+* :func:`observability_warnings`: all boards nearly fronto-parallel (focal length and distance
+  trade off), image corners without observations (distortion extrapolated there), very high
+  parameter correlations, few views, poorly determined parameters.
+* :func:`projection_diff`: mrcal's "diff" idea: over a grid of the whole image, unproject with
+  one model, rotate by the best-fitting rotation between the two models, project with the other
+  and take the pixel distance.
+
+References
+----------
+- Kogan, D. mrcal documentation, "Differencing" (https://mrcal.secretsauce.net/differencing.html).
+- Zhang, Z. (2000). A flexible new technique for camera calibration (degenerate configurations:
+  parallel board planes).
+
+Examples
+--------
+>>> from camchar.calib import PinholeBrown
+>>> a = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=319.5, cy=239.5)
+>>> b = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=329.5, cy=239.5)
+>>> d = projection_diff(a, b)  # a 10 px principal-point shift is mostly a 1 deg rotation
+>>> round(d["rotation_deg"], 2), round(d["max_px"], 1), projection_diff(a, b, rotate=False)["max_px"].__round__(1)
+(1.01, 3.8, 10.0)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from camchar.calib.geometry import kabsch_rotation, rotation_matrix
+
+__all__ = ["observability_warnings", "projection_diff", "corner_coverage", "board_tilts_deg"]
+
+
+def board_tilts_deg(poses: np.ndarray) -> np.ndarray:
+    """Angle (degrees) between each board's normal and the optical axis."""
+    R = rotation_matrix(poses[:, :3])
+    return np.degrees(np.arccos(np.clip(np.abs(R[:, 2, 2]), 0, 1)))
+
+
+def corner_coverage(pixels: np.ndarray, image_size, cells: int = 5) -> dict[str, int]:
+    """Observations in each of the four corner cells of a ``cells x cells`` image grid."""
+    w, h = image_size
+    c = np.clip((pixels[:, 0] / w * cells).astype(int), 0, cells - 1)
+    r = np.clip((pixels[:, 1] / h * cells).astype(int), 0, cells - 1)
+    out = {}
+    for name, (cc, rr) in {"top-left": (0, 0), "top-right": (cells - 1, 0), "bottom-left": (0, cells - 1),
+                           "bottom-right": (cells - 1, cells - 1)}.items():
+        out[name] = int(np.sum((c == cc) & (r == rr)))
+    return out
+
+
+def observability_warnings(model, poses, data, cov, corr, min_tilt_deg: float = 15.0) -> list[str]:
+    """Plain-language warnings about what these data cannot determine."""
+    out = []
+    tilts = board_tilts_deg(poses)
+    if tilts.size and tilts.max() < min_tilt_deg:
+        out.append(f"all boards are within {tilts.max():.1f} deg of fronto-parallel: focal length and "
+                   "board distance trade off (tilt the board 20-45 deg in some views)")
+    if data.n_views < 6:
+        out.append(f"only {data.n_views} views: uncertainties are large and outliers hard to spot")
+    cov_c = corner_coverage(data.pixels, data.image_size)
+    empty = [k for k, v in cov_c.items() if v == 0]
+    if empty:
+        out.append(f"no observations in the {', '.join(empty)} corner(s) of the image: the distortion "
+                   "there is extrapolated")
+    names = list(model.param_names)
+    if corr is not None:
+        C = np.asarray(corr, float)
+        n = C.shape[0]
+        pairs = [(names[i], names[j], C[i, j]) for i in range(n) for j in range(i + 1, n)
+                 if np.isfinite(C[i, j]) and abs(C[i, j]) > 0.995]
+        if pairs:
+            txt = ", ".join(f"{a}/{b} {c:+.3f}" for a, b, c in pairs[:6])
+            out.append(f"parameters nearly interchangeable (|correlation| > 0.995): {txt}")
+    if cov is not None:
+        p = model.params
+        sd = np.sqrt(np.abs(np.diag(cov)))
+        for i, n in enumerate(names[:2]):
+            if n in ("fx", "fy") and np.isfinite(sd[i]) and sd[i] > 0.02 * abs(p[i]):
+                out.append(f"{n} is poorly determined: {p[i]:.1f} +/- {sd[i]:.1f} px")
+    return out
+
+
+def projection_diff(a, b, step_px: int = 16, rotate: bool = True) -> dict:
+    """Largest and RMS pixel difference between two models over the whole image.
+
+    Rays of ``a`` on a pixel grid are rotated by the rotation that best maps them onto the rays
+    of ``b`` at the same pixels (so a pure change of camera orientation is not a difference),
+    then projected with ``b``.
+
+    Returns
+    -------
+    dict
+        ``max_px``, ``rms_px``, ``rotation_deg``, ``valid`` (grid points where both models
+        are defined).
+    """
+    q = a.pixel_grid(step_px)
+    ra = a.unproject(q)
+    rb = b.unproject(q)
+    ok = np.all(np.isfinite(ra), axis=1) & np.all(np.isfinite(rb), axis=1)
+    if ok.sum() < 3:
+        return {"max_px": float("nan"), "rms_px": float("nan"), "rotation_deg": float("nan"), "valid": int(ok.sum())}
+    R = kabsch_rotation(ra[ok], rb[ok]) if rotate else np.eye(3)
+    qb = b.project(ra[ok] @ R.T)
+    e = np.linalg.norm(qb - q[ok], axis=1)
+    e = e[np.isfinite(e)]
+    ang = float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))))
+    return {"max_px": float(e.max()) if e.size else float("nan"),
+            "rms_px": float(np.sqrt(np.mean(e**2))) if e.size else float("nan"),
+            "rotation_deg": ang, "valid": int(e.size)}

@@ -1,0 +1,168 @@
+"""Calibration inputs: detections files, control-point CSV files and image folders to :class:`CalibData`.
+
+Control-point CSV (points from another detector, hand measurements or a 3-D target)::
+
+    # image_size: 768 576          (optional comment; otherwise pass image_size)
+    view,point,x_m,y_m,z_m,col,row
+    img0001,0,0.000,0.000,0.000,101.25,88.50
+    ...
+
+Every problem (a missing column, a non-numeric value, NaN) is reported with the file and line.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> p = pathlib.Path(tempfile.mkdtemp()) / "pts.csv"
+>>> _ = p.write_text("view,point,x_m,y_m,z_m,col,row\\na,0,0,0,0,10,20\\na,1,0.1,0,0,nan,20\\n")
+>>> try:
+...     read_control_points(p, image_size=(64, 48))
+... except Exception as e:
+...     print(str(e).split("/")[-1])
+pts.csv:3: col is not a finite number ('nan')
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+from pathlib import Path
+
+import numpy as np
+
+from camchar.calib.bundle import CalibData
+from camchar.errors import InputError
+
+__all__ = ["read_control_points", "from_detections", "CSV_COLUMNS", "screen_views"]
+
+CSV_COLUMNS = ("view", "point", "x_m", "y_m", "z_m", "col", "row")
+
+
+def read_control_points(path, image_size=None) -> CalibData:
+    """Read a control-point CSV file (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+    image_size : (int, int), optional
+        Needed when the file has no ``# image_size: W H`` comment.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise InputError(f"cannot read: {e.strerror}", path) from None
+    lines = text.splitlines()
+    body = []
+    for i, line in enumerate(lines, 1):
+        s = line.strip()
+        if not s:
+            continue
+        if s.startswith("#"):
+            m = re.match(r"#\s*image_size\s*[:=]\s*(\d+)[\s,x]+(\d+)", s)
+            if m and image_size is None:
+                image_size = (int(m.group(1)), int(m.group(2)))
+            continue
+        body.append((i, line))
+    if not body:
+        raise InputError("no data lines", path)
+    hdr_line, hdr = body[0]
+    cols = [c.strip() for c in next(csv.reader([hdr]))]
+    missing = [c for c in CSV_COLUMNS if c not in cols]
+    if missing:
+        raise InputError(f"header lacks column(s) {', '.join(missing)}; expected {','.join(CSV_COLUMNS)}",
+                         path, hdr_line)
+    idx = {c: cols.index(c) for c in CSV_COLUMNS}
+    views, pids, obj, px = [], [], [], []
+    for lineno, line in body[1:]:
+        row = [c.strip() for c in next(csv.reader([line]))]
+        if len(row) < len(cols):
+            raise InputError(f"{len(row)} fields, the header has {len(cols)}", path, lineno)
+        vals = {}
+        for c in CSV_COLUMNS[1:]:
+            s = row[idx[c]]
+            try:
+                v = float(s)
+            except ValueError:
+                raise InputError(f"{c} is not a number ({s!r})", path, lineno) from None
+            if not np.isfinite(v):
+                raise InputError(f"{c} is not a finite number ({s!r})", path, lineno)
+            vals[c] = v
+        if vals["point"] != int(vals["point"]):
+            raise InputError(f"point must be an integer id ({row[idx['point']]!r})", path, lineno)
+        views.append(row[idx["view"]])
+        pids.append(int(vals["point"]))
+        obj.append([vals["x_m"], vals["y_m"], vals["z_m"]])
+        px.append([vals["col"], vals["row"]])
+    if image_size is None:
+        raise InputError("the image size is unknown: add a '# image_size: W H' line or pass --image-size", path)
+    names = list(dict.fromkeys(views))
+    vidx = np.array([names.index(v) for v in views])
+    obj = np.array(obj, float)
+    planar = bool(np.all(np.abs(obj[:, 2]) < 1e-12))
+    return CalibData(tuple(int(s) for s in image_size), vidx, np.array(pids), obj, np.array(px, float), names,
+                     planar, {"source": str(path)})
+
+
+def from_detections(dets, source: str = "") -> tuple[CalibData, list[dict]]:
+    """Usable views of a :class:`~camchar.detect.DetectionSet` as :class:`CalibData`.
+
+    Returns the data and the views left out ``[{image, reason}]``. Views of another image size
+    than the set's are an error (mixed cameras or rotated photos), naming the images.
+    """
+    rejected = []
+    sizes = {}
+    for v in dets.views:
+        if v.usable and v.image_size:
+            sizes.setdefault(tuple(v.image_size), []).append(v.image)
+    if len(sizes) > 1:
+        txt = "; ".join(f"{s[0]}x{s[1]}: {', '.join(names[:3])}{' ...' if len(names) > 3 else ''}"
+                        for s, names in sizes.items())
+        raise InputError(f"views have different image sizes ({txt}); calibrate one camera and orientation "
+                         "at a time (remove or rotate the odd images)", source or None)
+    image_size = dets.image_size or (next(iter(sizes)) if sizes else None)
+    views, pids, obj, px, names = [], [], [], [], []
+    for v in dets.views:
+        if not v.usable:
+            rejected.append({"image": v.image, "reason": v.reason or v.status})
+            continue
+        k = len(names)
+        names.append(v.image)
+        views.append(np.full(v.n_points, k))
+        pids.append(v.ids)
+        obj.append(v.object_points)
+        px.append(v.pixels)
+    if image_size is None:
+        raise InputError("no usable views (no board found in any image)", source or None)
+    if not names:
+        raise InputError("no usable views", source or None)
+    data = CalibData(tuple(image_size), np.concatenate(views), np.concatenate(pids), np.concatenate(obj),
+                     np.concatenate(px), names, bool(np.all(np.concatenate(obj)[:, 2] == 0)),
+                     {"board": dets.board, "source": source})
+    return data, rejected
+
+
+def screen_views(data: CalibData, min_points: int = 6) -> tuple[CalibData, list[dict]]:
+    """Drop views that cannot help: too few points, collinear points, duplicates of another view."""
+    keep, rejected = [], []
+    seen = []
+    for v, m in data.views():
+        name = data.view_names[v]
+        n = int(m.sum())
+        if n < min_points:
+            rejected.append({"image": name, "reason": f"only {n} points (at least {min_points} needed)"})
+            continue
+        P = data.object_points[m]
+        sv = np.linalg.svd(P - P.mean(axis=0), compute_uv=False)
+        if sv[1] < 1e-6 * max(sv[0], 1e-12):
+            rejected.append({"image": name, "reason": "points are collinear on the target"})
+            continue
+        px = data.pixels[m]
+        key = (tuple(data.point[m]), px)
+        dup = next((data.view_names[w] for w, (ids, q) in seen
+                    if ids == key[0] and np.max(np.abs(q - px)) < 0.5), None)
+        if dup is not None:
+            rejected.append({"image": name, "reason": f"duplicate of {dup} (same points within 0.5 px)"})
+            continue
+        seen.append((v, key))
+        keep.append(v)
+    return data.subset_views(np.array(keep, dtype=int)), rejected
