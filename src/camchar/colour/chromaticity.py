@@ -58,8 +58,8 @@ def rg_chromaticity(rgb: np.ndarray) -> np.ndarray:
 
     Examples
     --------
-    >>> rg_chromaticity(np.array([200.0, 100.0, 100.0]))
-    array([ 0.5 ,  0.25])
+    >>> rg_chromaticity(np.array([200.0, 100.0, 100.0])).tolist()
+    [0.5, 0.25]
     """
     rgb = np.asarray(rgb, dtype=float)
     s = rgb.sum(axis=-1, keepdims=True)
@@ -96,10 +96,8 @@ def srgb_to_xy(rgb: np.ndarray, white: float | None = None) -> np.ndarray:
 
     Examples
     --------
-    >>> np.round(srgb_to_xy(np.array([[0, 255, 0], [0, 0, 255], [255, 255, 255]], np.uint8)), 4)
-    array([[ 0.3   ,  0.6   ],
-           [ 0.15  ,  0.06  ],
-           [ 0.3127,  0.329 ]])
+    >>> np.round(srgb_to_xy(np.array([[0, 255, 0], [0, 0, 255], [255, 255, 255]], np.uint8)), 4).tolist()
+    [[0.3, 0.6], [0.15, 0.06], [0.3127, 0.329]]
     """
     import colour
 
@@ -201,8 +199,8 @@ def spectrum_xy(sd) -> np.ndarray:
 
     Examples
     --------
-    >>> np.round(spectrum_xy(sd_led_ohno2005(660, 20)), 3)
-    array([ 0.725,  0.275])
+    >>> np.round(spectrum_xy(sd_led_ohno2005(660, 20)), 3).tolist()
+    [0.725, 0.275]
     """
     import colour
 
