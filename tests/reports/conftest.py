@@ -70,7 +70,7 @@ def make_results(root: Path, n_views: int = 5, seed: int = 1) -> Path:
         vidx += [k] * len(obs)
         pidx += list(range(len(obs)))
         per_view.append(float(np.sqrt(np.mean(np.sum(noise**2, 1)))))
-        poses.append({"r": r.tolist(), "t": t.tolist()})
+        poses.append([*r.tolist(), *t.tolist()])
     views.append(Detection("img/missing.png", "not-found", reason="no chessboard found"))
     save_detections(cal / "detections.json", DetectionSet(board, views))
     obs = np.concatenate(obs_all)
@@ -88,15 +88,19 @@ def make_results(root: Path, n_views: int = 5, seed: int = 1) -> Path:
             "model": model.to_dict(), "param_names": list(model.param_names), "params": model.params.tolist(),
             "param_std": (np.abs(model.params) * std_scale + 1e-6).tolist(), "correlation": corr.tolist(),
             "rms_per_coordinate_px": rms_co, "rms_per_point_px": rms_pt,
-            "per_view_rms_px": per_view,
+            "per_view_rms_px": per_view, "views": [f"img/view{k:02d}.png" for k in range(n_views)],
+            "poses": poses, "fixed": [],
             "residuals": {"view": vidx, "point": pidx, "observed_px": obs.tolist(), "residual_px": res.tolist()},
-            "outliers": [{"view": "img/view03.png", "reason": "view RMS 3x the median"}], "warnings": [],
+            "outliers": [{"view": "img/view03.png", "point": 7, "residual_px": 3.2, "reason": "beyond 5 sigma"}],
+            "warnings": [],
             "cv_rms_px": rms_pt * 1.1, "fov_deg": model.field_of_view_deg(), "files": {}, "fit_time_s": 0.01,
             "extra": extra,
         }
         return d
 
-    heik = entry(cam, 1e-3, {"poses": poses})
+    heik = entry(cam, 1e-3, {})
+    heik["param_std"][-1] = None  # k3 held fixed
+    heik["fixed"] = ["k3"]
     p1 = entry(poly, 1e-2, {})
     p1["rms_angle_rad"] = 1.234e-3
     p1["rms_per_point_px"] = 4.321
@@ -111,11 +115,14 @@ def make_results(root: Path, n_views: int = 5, seed: int = 1) -> Path:
         "models": {"heikkila": heik, "poly1": p1},
         "comparison": [
             {"model": "heikkila", "rms_per_point_px": rms_pt, "rms_per_coordinate_px": rms_co,
-             "cv_rms_px": rms_pt * 1.1, "fx_px": 160.0, "cx_px": 159.5, "cy_px": 119.5},
+             "cv_rms_px": rms_pt * 1.1, "fx": 160.0, "fy": 160.0, "cx": 159.5, "cy": 119.5,
+             "fov_deg": heik["fov_deg"], "max_diff_px": {"poly1": 17.25}},
             {"model": "poly1", "rms_per_point_px": 4.321, "rms_per_coordinate_px": rms_co,
-             "cv_rms_px": None, "fx_px": None, "cx_px": 159.5, "cy_px": 119.5},
+             "cv_rms_px": None, "fx": 163.93, "fy": 161.29, "cx": 159.5, "cy": 119.5,
+             "fov_deg": p1["fov_deg"], "max_diff_px": {"heikkila": 17.25}},
         ],
-        "recommended": "heikkila",
+        "model_diff": [{"a": "heikkila", "b": "poly1", "max_px": 17.25, "rms_px": 6.5, "rotation_deg": 0.01}],
+        "recommended": {"model": "heikkila", "reason": "lowest cross-validation error"},
         "warnings": ["image corners not covered: distortion extrapolated there"],
     }
     (cal / "calibration.json").write_text(json.dumps(data, indent=1))

@@ -34,7 +34,7 @@ def test_model_difference_ignores_a_pure_rotation_of_the_frame():
     # the same lens with the principal point moved 2 px: within the central region a rotation
     # explains most of it, so the difference is far below 2 px there
     b = PinholeBrown((160, 120), fx=100.0, fy=100.0, cx=81.5, cy=59.5, k1=-0.1)
-    g, d = model_difference(a, b)
+    g, d = model_difference(a, b, radius_frac=0.5)
     centre = np.hypot(g[:, 0] - 79.5, g[:, 1] - 59.5) < 20
     assert np.nanmax(d[centre]) < 0.5
 

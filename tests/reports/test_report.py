@@ -38,11 +38,14 @@ def test_report_has_sections_tables_and_the_files_numbers(results_dir, tmp_path)
     assert f"cross-validation RMS {fmt_px(heik['cv_rms_px'])} px" in text
     # parameter table: every value and standard deviation as stored
     for name, v, s in zip(heik["param_names"], heik["params"], heik["param_std"]):
-        assert re.search(rf"{re.escape(name)} {re.escape(fmt_num(v))} {re.escape(fmt_std(s))}", text), name
+        std = "fixed" if s is None else fmt_std(s)
+        assert re.search(rf"{re.escape(name)} {re.escape(fmt_num(v))} {re.escape(std)}", text), name
     # comparison table rows hold the comparison entries of the file
     for row in cal["comparison"]:
         assert fmt_px(row["rms_per_point_px"]) in text
     assert "4.321" in text  # poly1's RMS, stored (not recomputed from its residuals, which say 0.26)
+    assert "17.250 (poly1)" in text and "163.93" in text  # max diff and fx columns of 'comparison'
+    assert "Reason: lowest cross-validation error" in text
     # data: views found / used / rejected
     assert "Views: 6 found, 5 used" in text and "no chessboard found" in text
     # warnings from the file, and the poly model's own warning
@@ -57,7 +60,7 @@ def test_report_has_sections_tables_and_the_files_numbers(results_dir, tmp_path)
 
 def test_outliers_and_correlations_are_shown(results_dir, tmp_path):
     text = pdf_text(build_report(results_dir, tmp_path / "r.pdf").path)
-    assert "Outliers rejected: 1" in text and "view03" in text
+    assert "Outliers rejected: 1" in text and "view03" in text and "beyond 5 sigma" in text
     assert "fx-fy +0.970" in text
 
 

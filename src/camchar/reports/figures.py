@@ -230,12 +230,14 @@ def best_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return Vt.T @ D @ U.T
 
 
-def model_difference(model_a, model_b, step: int = 24, radius_frac: float = 0.9):
+def model_difference(model_a, model_b, step: int = 16, radius_frac: float | None = None):
     """Reprojection difference between two models over the image, after the best rotation.
 
     Following mrcal's differencing [1]_: rays of ``model_a`` at a grid of pixels are rotated
-    into ``model_b``'s frame by the rotation fitted over the central part of the image
-    (``radius_frac`` of the half-diagonal), projected by ``model_b`` and compared.
+    into ``model_b``'s frame by the rotation fitted over the image (or over the central
+    ``radius_frac`` of the half-diagonal), projected by ``model_b`` and compared. The defaults
+    (whole image, 16 px grid) are those of ``camchar.calib.diagnostics.projection_diff``, which
+    gives the comparison table's maximum, so the map's maximum is the table's number.
 
     Returns
     -------
@@ -248,7 +250,9 @@ def model_difference(model_a, model_b, step: int = 24, radius_frac: float = 0.9)
     w, h = model_a.image_size
     c = np.array([(w - 1) / 2, (h - 1) / 2])
     r = np.hypot(*(grid - c).T) / np.hypot(*c)
-    ok = np.all(np.isfinite(ra), 1) & np.all(np.isfinite(rb), 1) & (r <= radius_frac)
+    ok = np.all(np.isfinite(ra), 1) & np.all(np.isfinite(rb), 1)
+    if radius_frac is not None:
+        ok &= r <= radius_frac
     R = best_rotation(ra[ok], rb[ok]) if ok.sum() >= 3 else np.eye(3)
     pb = model_b.project(ra @ R.T)
     return grid, np.hypot(*(pb - grid).T)

@@ -86,9 +86,17 @@ def _warnings_of(obj) -> list[str]:
 
 
 # --- summary -----------------------------------------------------------------------------
+def recommended_name(cal: dict) -> str | None:
+    """Name of the recommended model (``recommended`` is ``{"model", "reason"}`` or a name)."""
+    rec = cal.get("recommended")
+    if isinstance(rec, dict):
+        rec = rec.get("model")
+    return rec if isinstance(rec, str) else None
+
+
 def recommendation_sentence(cal: dict) -> str | None:
     """One sentence: the recommended model and its accuracy, from ``calibration.json``."""
-    rec = cal.get("recommended")
+    rec = recommended_name(cal)
     m = (cal.get("models") or {}).get(rec) if rec else None
     if not m:
         return None
@@ -106,7 +114,9 @@ def recommendation_sentence(cal: dict) -> str | None:
     data = cal.get("data") or {}
     if _isnum(data.get("n_views_used")):
         s += f", over {data['n_views_used']} views"
-    return s + "."
+    s += "."
+    why = cal["recommended"].get("reason") if isinstance(cal.get("recommended"), dict) else None
+    return s + (f" Reason: {why}" if why else "")
 
 
 def section_summary(doc, res: Results) -> None:
@@ -122,7 +132,7 @@ def section_summary(doc, res: Results) -> None:
             f"{board.get('pattern', '?')} {board.get('cols', '?')} x {board.get('rows', '?')}, "
             f"{fmt_num(board.get('spacing_m'))} m" if board else "—",
             str(data.get("n_views_total", "—")), str(data.get("n_views_used", "—")),
-            str(len(data.get("rejected", []) or [])), str(d.get("recommended", "—")),
+            str(len(data.get("rejected", []) or [])), str(recommended_name(d) or "—"),
         ])
     camera = None
     for cr in res.calibrations:
@@ -156,7 +166,7 @@ def section_summary(doc, res: Results) -> None:
     warn = []
     for cr in res.calibrations:
         warn += [f"{cr.name}: {w}" for w in _warnings_of(cr.data)]
-        rec = cr.data.get("recommended")
+        rec = recommended_name(cr.data)
         if rec in cr.models:
             warn += [f"{cr.name}/{rec}: {w}" for w in _warnings_of(cr.models[rec])]
     if res.colour:
@@ -264,21 +274,26 @@ def section_data(doc, res: Results) -> None:
 
 
 def _poses(cr):
-    rec = cr.data.get("recommended")
+    rec = recommended_name(cr.data)
     m = cr.models.get(rec) or next(iter(cr.models.values()), {})
-    return _first(m.get("extra") or {}, "poses", "board_poses") or _first(m, "poses")
+    return _first(m, "poses") or _first(m.get("extra") or {}, "poses")
+
+
+def rec_name(cr) -> str:
+    return recommended_name(cr.data) or next(iter(cr.models), "?")
 
 
 def _draw_pose_distribution(ax, cr, det, size):
     poses = _poses(cr)
     if poses:
-        t = np.array([_first(p, "t", "tvec", "translation_m", default=[np.nan] * 3) for p in poses], dtype=float).reshape(-1, 3)
-        r = np.array([_first(p, "r", "rvec", "rotation_rodrigues", default=[np.nan] * 3) for p in poses], dtype=float).reshape(-1, 3)
-        tilt = np.degrees(np.linalg.norm(r, axis=1))
-        sc = ax.scatter(np.linalg.norm(t, axis=1), tilt, c=np.arange(len(t)), s=10, cmap="viridis")
+        P = np.array(poses, dtype=float).reshape(-1, 6)  # [rx, ry, rz, tx, ty, tz] board -> camera
+        import cv2
+
+        tilt = np.array([np.degrees(np.arccos(np.clip(abs(cv2.Rodrigues(r)[0][2, 2]), 0, 1))) for r in P[:, :3]])
+        ax.scatter(np.linalg.norm(P[:, 3:], axis=1), tilt, c=np.arange(len(P)), s=12, cmap="viridis")
         ax.set_xlabel("board distance (m)")
-        ax.set_ylabel("rotation angle (deg)")
-        ax.set_title("board poses (from calibration.json)")
+        ax.set_ylabel("board tilt from fronto-parallel (deg)")
+        ax.set_title(f"board poses of the {rec_name(cr)} fit")
         return
     c = np.array([v.pixels.mean(axis=0) for v in det.usable]) if det.usable else np.zeros((0, 2))
     s = np.array([np.sqrt(np.prod(np.ptp(v.pixels, axis=0))) for v in det.usable]) if det.usable else np.zeros(0)
@@ -298,18 +313,21 @@ def _per_view(m: dict):
             labels = [str(_first(x, "image", "view", default=i)) for i, x in enumerate(pv)]
             vals = [_first(x, "rms_px", "rms", default=np.nan) for x in pv]
         else:
-            labels, vals = [str(i) for i in range(len(pv))], pv
+            names = m.get("views") if isinstance(m.get("views"), list) and len(m["views"]) == len(pv) else None
+            labels, vals = (names or [str(i) for i in range(len(pv))]), pv
     else:
         return None, None
+    vals = [np.nan if v is None else v for v in vals]
     return [Path(str(lab)).stem for lab in labels], np.array(vals, dtype=float)
 
 
 def _outlier_views(m: dict, labels) -> np.ndarray:
+    """Views holding at least one rejected outlier (point or whole view)."""
     flags = np.zeros(len(labels), bool)
     for o in m.get("outliers", []) or []:
         v = o if not isinstance(o, dict) else _first(o, "view", "image")
-        if v is None or (isinstance(o, dict) and o.get("point") is not None and o.get("kind") != "view"):
-            continue  # a point outlier does not flag the whole view
+        if v is None:
+            continue
         for i, lab in enumerate(labels):
             if str(v) == lab or str(v) == str(i) or Path(str(v)).stem == lab:
                 flags[i] = True
@@ -326,16 +344,18 @@ def _param_table(doc, name, m):
     std = m.get("param_std") or [None] * len(names)
     if isinstance(std, dict):
         std = [std.get(n) for n in names]
-    rows = [[n, fmt_num(v), fmt_std(s)] for n, v, s in zip(names, vals, std)]
+    fixed = set(m.get("fixed") or [])
+    rows = [[n, fmt_num(v), "fixed" if (n in fixed and s is None) else fmt_std(s)] for n, v, s in zip(names, vals, std)]
     if rows:
         doc.table(["parameter", "value", "std dev"], rows,
                   caption=f"{name}: fitted parameters with standard deviations (calibration.json).")
     corr = m.get("correlation")
     if corr is not None and len(names) > 1:
-        C = np.array(corr, dtype=float)
+        C = np.array([[np.nan if x is None else x for x in row] if isinstance(row, list) else [np.nan] * len(names)
+                      for row in corr], dtype=float)
         if C.shape == (len(names), len(names)):
             pairs = [(names[i], names[j], C[i, j]) for i in range(len(names)) for j in range(i + 1, len(names))
-                     if abs(C[i, j]) >= 0.95]
+                     if np.isfinite(C[i, j]) and abs(C[i, j]) >= 0.95]
             if pairs:
                 doc.paragraph("Strongly correlated parameters (|r| >= 0.95): "
                               + "; ".join(f"{a}-{b} {r:+.3f}" for a, b, r in pairs[:12])
@@ -344,7 +364,7 @@ def _param_table(doc, name, m):
 
 def _reference_model(cr, exclude: str):
     """The recommended model (or the best non-polynomial one) to compare others against."""
-    rec = cr.data.get("recommended")
+    rec = recommended_name(cr.data)
     order = [rec] + sorted(cr.models, key=lambda n: cr.models[n].get("rms_per_point_px") or 1e9)
     for n in order:
         if n and n != exclude and n in cr.models and (cr.models[n].get("model") or {}).get("model") != "poly":
@@ -404,7 +424,8 @@ def _geometry_model(doc, cr, name, m, size):
         ax2.set_title("residuals")
     if pv is not None and pv.size:
         flags = _outlier_views(m, labels)
-        (ax,) = doc.axes(1.9, caption="Per-view RMS (px); red = view flagged as outlier; dashed = median.")
+        (ax,) = doc.axes(1.9, caption="Per-view RMS (px) after outlier rejection; red = view holding rejected "
+                         "outliers; dashed = median.")
         F.draw_per_view_rms(ax, pv, flags, labels)
     outl = m.get("outliers") or []
     if outl:
@@ -475,26 +496,61 @@ _COMPARISON_COLUMNS = [
 ]
 
 
+_COMPARISON_NAMES = {
+    "model": "model", "n_params": "params", "rms_per_point_px": "RMS/point px",
+    "rms_per_coordinate_px": "RMS/coord px", "cv_rms_px": "CV RMS px", "fx": "fx px", "fy": "fy px",
+    "cx": "cx px", "cy": "cy px", "fov_deg.horizontal": "FOV h deg", "fov_deg.vertical": "FOV v deg",
+    "fov_deg.diagonal": "FOV d deg", "max_diff_px": "max diff px (vs)",
+}
+
+
+def _flatten_row(row: dict) -> dict:
+    out = {}
+    for k, v in row.items():
+        if k == "max_diff_px" and isinstance(v, dict):
+            good = {o: x for o, x in v.items() if _isnum(x) and math.isfinite(float(x))}
+            out[k] = (f"{fmt_px(max(good.values()))} ({max(good, key=good.get)})" if good else "—")
+        elif isinstance(v, dict):
+            for kk, vv in v.items():
+                out[f"{k}.{kk}"] = vv
+        else:
+            out[k] = v
+    return out
+
+
+def _fmt_cell(k: str, v) -> str:
+    if not _isnum(v):
+        return "—" if v is None else str(v)
+    if k.endswith("_px"):
+        return fmt_px(v)
+    if "deg" in k:
+        return fmt_deg(v)
+    if k in ("fx", "fy", "cx", "cy"):
+        return f"{float(v):.2f}"
+    return fmt_num(v)
+
+
 def comparison_rows(cal: dict) -> tuple[list[str], list[list[str]]]:
     """Header and formatted rows of the model comparison, from ``calibration.json``.
 
-    Uses the file's ``comparison`` rows when present (every column they hold), else the
-    per-model entries.
+    Uses the file's ``comparison`` rows when present (every column they hold; ``fov_deg`` split
+    into three columns; ``max_diff_px`` shown as the largest difference to any other model),
+    else the per-model entries.
+
+    Examples
+    --------
+    >>> h, r = comparison_rows({"comparison": [{"model": "poly1", "rms_per_point_px": 1.23456,
+    ...                          "fov_deg": {"horizontal": 92.0}, "max_diff_px": {"heikkila": 7.5}}]})
+    >>> h, r
+    (['model', 'RMS/point px', 'FOV h deg', 'max diff px (vs)'], [['poly1', '1.235', '92.00', '7.500 (heikkila)']])
     """
     comp = cal.get("comparison")
     if isinstance(comp, list) and comp and isinstance(comp[0], dict):
+        flat = [_flatten_row(r) for r in comp]
         keys: list[str] = []
-        for row in comp:
-            for k in row:
-                if k not in keys:
-                    keys.append(k)
-        def f(k, v):
-            if k.endswith("_px") and _isnum(v):
-                return fmt_px(v)
-            if k.endswith("_deg") and _isnum(v):
-                return fmt_deg(v)
-            return fmt_num(v) if _isnum(v) else ("—" if v is None else str(v))
-        return keys, [[f(k, row.get(k)) for k in keys] for row in comp]
+        for row in flat:
+            keys += [k for k in row if k not in keys]
+        return [_COMPARISON_NAMES.get(k, k) for k in keys], [[_fmt_cell(k, row.get(k)) for k in keys] for row in flat]
     header = ["model", "RMS/point px", "RMS/coord px", "CV RMS px", "FOV h deg", "FOV v deg", "FOV d deg"]
     rows = []
     for name, m in (cal.get("models") or {}).items():
@@ -513,6 +569,13 @@ def section_comparison(doc, res: Results) -> None:
         header, rows = comparison_rows(cr.data)
         doc.table(header, rows, caption=f"{cr.name}: models compared (from calibration.json 'comparison'). "
                   "RMS per point is OpenCV's figure, RMS per coordinate mrcal's.", size=7)
+        diffs = cr.data.get("model_diff") or []
+        if diffs:
+            doc.table(["model A", "model B", "max diff px", "RMS diff px", "rotation deg"],
+                      [[str(d.get("a")), str(d.get("b")), fmt_px(d.get("max_px")), fmt_px(d.get("rms_px")),
+                        fmt_deg(d.get("rotation_deg"))] for d in diffs],
+                      caption=f"{cr.name}: projection differences between models over the whole image, after the "
+                              "best-fitting rotation (mrcal's 'diff'), from calibration.json 'model_diff'.")
         s = recommendation_sentence(cr.data)
         if s:
             doc.paragraph(s)
