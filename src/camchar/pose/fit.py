@@ -396,6 +396,13 @@ def fit_pose(
                 f"{PARAM_NAMES[i]} and {PARAM_NAMES[j]} are correlated at {corr[i, j]:+.3f}: "
                 "the marker layout barely separates them"
             )
+    dof = 2 * n - 6
+    if dof > 0 and best["chi2"] > dof + 4 * np.sqrt(2 * dof):
+        k = int(np.argmax(np.hypot(*res_rad.T)))
+        warnings.append(
+            f"residuals are {np.sqrt(best['chi2'] / dof):.1f} x sigma; the worst is marker {labels[k]!r} "
+            f"({np.hypot(*(pred_px[k] - px[k])):.1f} px): check its pixels (a typing slip?) and the calibration"
+        )
     if ambiguous:
         warnings.append(
             f"ambiguous: another pose fits about as well (chi2 {minima[1]['chi2']:.3g} vs {best['chi2']:.3g})"

@@ -257,6 +257,11 @@ def write_imagecal(path, cal: ImagecalFile, force: bool = False) -> Path:
 
 
 # --- polynomial approximation of any central model --------------------------------------
+def _ray_angle(a, b):
+    """Angle between rays, accurate near zero (atan2 of cross and dot products)."""
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+
+
 def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> tuple[PolyAngle, dict]:
     """Least-squares angle polynomial of ``order`` approximating a central camera model.
 
@@ -290,10 +295,10 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
     >>> from camchar.calib import PinholeBrown
     >>> cam = PinholeBrown((768, 576), fx=1000.0, fy=1000.0, cx=383.5, cy=287.5)
     >>> poly, err = fit_polyangle(cam, order=3)
-    >>> round(poly.az_coeffs[0] * 1000, 3), round(err["max_px"], 2), round(err["rms_mrad"], 3)
+    >>> round(float(poly.az_coeffs[0]) * 1000, 3), round(err["max_px"], 2), round(err["rms_mrad"], 3)
     (0.999, 0.91, 0.12)
-    >>> round(fit_polyangle(cam, order=1)[1]["max_px"], 1)  # angle-per-pixel: tens of px at 42 deg
-    18.6
+    >>> round(fit_polyangle(cam, order=1)[1]["max_px"], 1)  # angle per pixel: ~18 px off at 21 deg
+    18.1
     """
     if order < 1:
         raise InputError(f"polynomial order must be at least 1, got {order}")
@@ -327,13 +332,13 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
     az, el = sol[:, 0] / fac, sol[:, 1] / fac
     poly = PolyAngle((w, h), az, el, origin=tuple(origin), meta={"approximates": model.name})
     pr = poly.unproject(px)
-    dang = np.arccos(np.clip(np.sum(pr * rays, axis=1), -1.0, 1.0))
+    dang = _ray_angle(pr, rays)
     # Pixel equivalent: angle error over the local angular size of a pixel (robust where the
     # model's own projection folds over outside its fitted domain).
     rx = model.unproject(px + [1.0, 0.0])
     ry = model.unproject(px + [0.0, 1.0])
-    ax = np.arccos(np.clip(np.sum(rx * rays, axis=1), -1.0, 1.0))
-    ay = np.arccos(np.clip(np.sum(ry * rays, axis=1), -1.0, 1.0))
+    ax = _ray_angle(rx, rays)
+    ay = _ray_angle(ry, rays)
     dpx = dang / np.sqrt(ax * ay)
     err = {
         "order": order, "n_terms": nt, "n_samples": int(px.shape[0]),

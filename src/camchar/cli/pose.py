@@ -1,0 +1,135 @@
+"""``camchar pose``: camera position and attitude from LED markers through a calibration."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import numpy as np
+import typer
+
+from camchar.cli.common import EXIT_PARTIAL, handle_errors, info, print_json, progress, state
+from camchar.errors import InputError
+
+
+def register(app: typer.Typer) -> None:
+    app.command("pose", help=pose.__doc__)(pose)
+
+
+@handle_errors
+def pose(
+    calibration: Path = typer.Option(..., "--calibration", "-c", help="Camera model file (imagecal, OpenCV/ROS YAML, .cameramodel, JSON)."),
+    avi1: Optional[List[Path]] = typer.Option(None, "--avi1", help="AVI1 position-calibration file (one per image; repeat)."),
+    markers: Optional[Path] = typer.Option(None, "--markers", help="Marker geometry CSV: label,x_m,y_m,z_m (target NED axes)."),
+    pixels: Optional[Path] = typer.Option(None, "--pixels", help="Pixel CSV: image,label,col,row (one row per image and marker)."),
+    truth: Optional[Path] = typer.Option(None, "--truth", help="Measured positions CSV: image,x_m,y_m,z_m (starts and comparison)."),
+    sigma: float = typer.Option(0.004, "--sigma", help="Angular measurement uncertainty (rad); the study used 0.004."),
+    camera: int = typer.Option(0, "--camera", help="Camera index in a multi-camera imagecal file."),
+    sensitivity: bool = typer.Option(False, "--sensitivity", help="Add pixel-noise, 2 px shift and 2 % scale sensitivity."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Folder for poses.csv, poses.json and per-image Mfitvid matrices."),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+    as_json: bool = typer.Option(False, "--json", help="Print the results as JSON."),
+) -> None:
+    """Fit camera X, Y, Z (target NED axes) and yaw, pitch, roll to marker pixels (Mfitvid in one step).
+
+    Examples: camchar pose -c cam.imagecal.txt --avi1 pos0000.txt --avi1 pos0001.txt;
+    camchar pose -c cam.imagecal.txt --markers leds.csv --pixels px.csv --truth truth.csv --out fits
+    """
+    from camchar.calib.formats import read_model
+    from camchar.calib.formats.avi1 import read_avi1
+    from camchar.io.atomic import atomic_write_json, atomic_write_text, check_writable
+    from camchar.pose.batch import pose_table, table_csv
+    from camchar.pose.fit import PARAM_NAMES, fit_pose
+    from camchar.pose.observations import check_in_image, load_markers, load_pixels, load_truth, observation_from_avi1
+
+    if not avi1 and not (markers and pixels):
+        raise InputError("give --avi1 FILE(s), or --markers and --pixels")
+    if pixels and not markers:
+        raise InputError("--pixels needs --markers (the marker geometry)")
+    model = read_model(calibration, camera=camera)
+    geometry = load_markers(markers) if markers else None
+    obs = {}
+    for p in avi1 or []:
+        o = observation_from_avi1(read_avi1(p), geometry)
+        if o.image in obs:
+            o.image = str(p)
+        obs[o.image] = o
+    if pixels:
+        obs.update(load_pixels(pixels, geometry))
+    for o in obs.values():
+        check_in_image(model, o)
+    tru = load_truth(truth) if truth else {}
+    if out is not None:
+        for name in ("poses.csv", "poses.json"):
+            check_writable(out / name, force)
+    results, failed = {}, []
+    for name, o in progress(list(obs.items()), total=len(obs), description="pose"):
+        try:
+            results[name] = fit_pose(model, o.xyz, o.pixels, sigma_rad=sigma, start_xyz=tru.get(name),
+                                     labels=o.labels, source=o.path or name)
+        except InputError as e:
+            failed.append((name, str(e)))
+    sens = {}
+    if sensitivity:
+        from camchar.pose.sensitivity import sensitivity_report
+
+        for name, r in results.items():
+            sens[name] = sensitivity_report(model, obs[name].xyz, obs[name].pixels, r.params)
+    rows = pose_table(results, tru)
+    payload = {
+        "calibration": str(calibration), "model": model.name, "sigma_rad": sigma,
+        "results": {k: dict(r.to_dict(), **({"sensitivity": sens[k]} if k in sens else {})) for k, r in results.items()},
+        "table": rows, "failed": [{"image": n, "error": e} for n, e in failed],
+    }
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "poses.csv", table_csv(rows), force=force)
+        atomic_write_json(out / "poses.json", payload, force=force)
+        for name, r in results.items():
+            safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(name).stem or name)
+            atomic_write_text(out / f"{safe}.mfitvid.txt", r.mfitvid_text(), force=True)
+    if as_json:
+        print_json(payload)
+    elif not state.quiet:
+        _summary(rows, results, sens, failed, bool(tru))
+        if out is not None:
+            info(f"wrote {out / 'poses.csv'}, {out / 'poses.json'} and {len(results)} Mfitvid matrix file(s)")
+    if failed:
+        for n, e in failed:
+            info(f"[yellow]rejected[/] {n}: {e}")
+        raise typer.Exit(EXIT_PARTIAL)
+
+
+def _summary(rows, results, sens, failed, have_truth):
+    import re
+
+    from rich.table import Table
+
+    from camchar.cli.common import console
+
+    t = Table(title="camera pose: X Y Z m (target NED), yaw pitch roll deg (3-2-1), ± 1 sd")
+    cols = ["image", "X", "Y", "Z", "yaw", "pitch", "roll", "rms px"] + (["dX", "dY", "dZ"] if have_truth else [])
+    for c in cols:
+        t.add_column(c, justify="right", no_wrap=True)
+    for r in rows:
+        vals = [r["image"]] + [f"{r[n]:.2f}±{r['sd_' + n]:.2f}" for n in "XYZ"] + [
+            f"{r[n]:.1f}±{r['sd_' + n]:.1f}" for n in ("yaw", "pitch", "roll")] + [f"{r['rms_px']:.2f}"]
+        if have_truth:
+            vals += [f"{r[k]:+.2f}" for k in ("dX", "dY", "dZ")]
+        t.add_row(*vals)
+    console.print(t)
+    pairs: dict = {}
+    for name, r in results.items():
+        for w in r.warnings:
+            m = re.match(r"(\S+) and (\S+) are correlated at ([-+.\d]+)", w)
+            if m:
+                pairs.setdefault((m.group(1), m.group(2)), []).append(float(m.group(3)))
+            else:
+                console.print(f"[yellow]warning:[/] {name}: {w}")
+    for (a, b), cs in pairs.items():
+        worst = max(cs, key=abs)
+        console.print(f"[yellow]warning:[/] {a} and {b} correlated beyond ±0.95 in {len(cs)} of {len(results)} image(s) "
+                      f"(up to {worst:+.3f}): the marker layout barely separates them")
+    for name, s in sens.items():
+        console.print(f"sensitivity {name}: " + "; ".join(
+            f"{k}: " + ", ".join(f"{p}={v:+.3g}" for p, v in d.items()) for k, d in s.items()))
