@@ -7,9 +7,11 @@ components ``((az_o - az_p) cos el_p, el_o - el_p)`` whose norm is the angle bet
 
 The Jacobian is analytic (each model's ``project_jacobian`` chained with the pose derivative of
 Gallego and Yezzi 2015) and block-sparse: a point's two rows touch the free model parameters
-and the six parameters of its own view only. It is passed to
-``scipy.optimize.least_squares`` as a CSR matrix, so the Levenberg-Marquardt-type trust-region
-solver never forms the dense problem.
+and the six parameters of its own view only. :func:`fit_bundle` exploits the blocks by
+eliminating the poses (Schur complement / variable projection) and runs
+``scipy.optimize.least_squares`` (Levenberg-Marquardt) on the camera parameters; the full
+sparse Jacobian (CSR, :func:`evaluate`) gives the covariance, and ``method="sparse"`` solves
+with it directly.
 
 Uncertainties follow from the Jacobian at the optimum: ``cov = s^2 (J^T J)^-1`` with
 ``s^2 = SSR / (m - n)`` (residual variance), marginalised over the poses.
@@ -20,6 +22,8 @@ References
   modern synthesis. Vision Algorithms: Theory and Practice, LNCS 1883, 298-372.
 - Gallego, G. and Yezzi, A. (2015). A compact formula for the derivative of a 3-D rotation in
   exponential coordinates. J. Math. Imaging Vis. 51, 378-384.
+- Golub, G. and Pereyra, V. (2003). Separable nonlinear least squares: the variable projection
+  method and its applications. Inverse Problems 19, R1-R26 (Kaufman's Jacobian).
 
 Examples
 --------
@@ -150,7 +154,7 @@ def _residual_blocks(model, poses, data, kind):
     if kind == "pixel":
         px, d_pts, d_par = model.project_jacobian(pc)
         r = px - data.pixels
-        d_pose = np.einsum("nij,njk->nik", d_pts, dpc)
+        d_pose = d_pts @ dpc
         return r, d_par, d_pose
     if kind == "angle":
         ang_o, _, dpar_o = model.angles_jacobian(data.pixels)
@@ -163,7 +167,7 @@ def _residual_blocks(model, poses, data, kind):
         d_pc = np.empty((pc.shape[0], 2, 3))
         d_pc[:, 0, :] = -c[:, None] * dang_p[:, 0, :] - (daz * s)[:, None] * dang_p[:, 1, :]
         d_pc[:, 1, :] = -dang_p[:, 1, :]
-        d_pose = np.einsum("nij,njk->nik", d_pc, dpc)
+        d_pose = d_pc @ dpc
         return r, d_par, d_pose
     raise InputError(f"unknown residual kind {kind!r}")
 
@@ -193,9 +197,54 @@ def evaluate(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str =
     return r.reshape(-1), J, r
 
 
+def _view_sums(view, n_views, x):
+    """Sum ``x`` (N, ...) over the points of each view."""
+    if view.size and np.all(np.diff(view) >= 0):
+        starts = np.searchsorted(view, np.arange(n_views))
+        out = np.add.reduceat(x, np.minimum(starts, view.size - 1), axis=0)
+        out[np.bincount(view, minlength=n_views) == 0] = 0.0
+        return out
+    out = np.zeros((n_views,) + x.shape[1:])
+    np.add.at(out, view, x)
+    return out
+
+
+def _refine_poses(model, poses, data, kind, iters=4):
+    """Damped Gauss-Newton on every view's pose at once (the poses' 6x6 blocks are independent)."""
+    V = data.n_views
+    lam = np.full(V, 1e-6)
+    r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
+    cost = _view_sums(data.view, V, np.sum(r * r, axis=1))
+    for _ in range(iters):
+        A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
+        g = _view_sums(data.view, V, (np.swapaxes(d_pose, 1, 2) @ r[:, :, None])[:, :, 0])
+        Ad = A + lam[:, None, None] * np.eye(6) * np.maximum(np.diagonal(A, axis1=1, axis2=2), 1e-30)[:, :, None]
+        step = np.linalg.solve(Ad, g[..., None])[..., 0]
+        trial = poses - step
+        r2, dp2, dq2 = _residual_blocks(model, trial, data, kind)
+        c2 = _view_sums(data.view, V, np.sum(np.where(np.isfinite(r2), r2, 1e3) ** 2, axis=1))
+        better = c2 <= cost
+        poses = np.where(better[:, None], trial, poses)
+        lam = np.where(better, lam * 0.1, lam * 10)
+        pm = better[data.view]
+        r = np.where(pm[:, None], r2, r)
+        d_par = np.where(pm[:, None, None], dp2, d_par)
+        d_pose = np.where(pm[:, None, None], dq2, d_pose)
+        cost = np.where(better, c2, cost)
+    return poses, r, d_par, d_pose
+
+
 def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel",
-               free: np.ndarray | None = None, max_nfev: int = 100, ftol: float = 1e-8):
-    """Levenberg-Marquardt-type fit of the free model parameters and all view poses.
+               free: np.ndarray | None = None, max_nfev: int = 100, ftol: float = 1e-10,
+               method: str = "schur"):
+    """Levenberg-Marquardt fit of the free model parameters jointly with all view poses.
+
+    ``method="schur"`` (default) eliminates the poses as a sparse solver's Schur complement
+    does: at each evaluation every view's pose is refined by a batched 6x6 Gauss-Newton, and
+    ``least_squares`` (MINPACK LM) sees the residual as a function of the camera parameters
+    with the projected Jacobian ``(I - J_p J_p^+) J_c`` (variable projection, Kaufman's form).
+    Its optimum is the joint optimum. ``method="sparse"`` hands the whole block-sparse Jacobian
+    (CSR) to the trust-region solver with an LSMR inner solver instead (slower, same result).
 
     Returns
     -------
@@ -206,6 +255,47 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         ``nfev``, ``cost``, ``status``, ``message`` from ``least_squares``.
     """
     free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
+    p_all = model.params.copy()
+    nf = int(free.sum())
+    V = data.n_views
+    poses = np.asarray(poses, float).copy()
+    if method == "sparse" or nf == 0:
+        return _fit_sparse(model, poses, data, kind, free, max_nfev, ftol)
+
+    state = {"poses": poses}
+    cache = {}
+
+    def model_of(x):
+        p = p_all.copy()
+        p[free] = x
+        return model.with_params(p)
+
+    def compute(x):
+        if "x" in cache and np.array_equal(cache["x"], x):
+            return cache["r"], cache["J"]
+        m = model_of(x)
+        ps, r, d_par, d_pose = _refine_poses(m, state["poses"], data, kind)
+        if np.all(np.isfinite(r)):
+            state["poses"] = ps
+        d_c = d_par[:, :, free]
+        A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
+        B = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_c)
+        X = np.linalg.solve(A + 1e-30 * np.eye(6), B)
+        J = (d_c - d_pose @ X[data.view]).reshape(-1, nf)
+        rr = np.where(np.isfinite(r), r, 1e3).reshape(-1)
+        J = np.where(np.isfinite(J), J, 0.0)
+        cache.update(x=x.copy(), r=rr, J=J)
+        return rr, J
+
+    sol = least_squares(lambda x: compute(x)[0], p_all[free], jac=lambda x: compute(x)[1], method="lm",
+                        x_scale="jac", ftol=ftol, xtol=1e-12, gtol=1e-12, max_nfev=max_nfev)
+    m = model_of(sol.x)
+    ps, _, _, _ = _refine_poses(m, state["poses"], data, kind, iters=2)
+    return m, ps, {"nfev": int(sol.nfev), "cost": float(sol.cost), "status": int(sol.status),
+                   "message": str(sol.message), "method": "schur"}
+
+
+def _fit_sparse(model, poses, data, kind, free, max_nfev, ftol):
     p_all = model.params.copy()
     nf = int(free.sum())
     V = data.n_views
@@ -232,17 +322,16 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
 
     x0 = np.concatenate([p_all[free], np.asarray(poses, float).reshape(-1)])
     sol = least_squares(fun, x0, jac=jac, method="trf", tr_solver="lsmr", x_scale="jac",
-                        ftol=ftol, xtol=1e-10, gtol=1e-10, max_nfev=max_nfev,
+                        ftol=max(ftol, 1e-8), xtol=1e-10, gtol=1e-10, max_nfev=max_nfev,
                         tr_options={"atol": 1e-12, "btol": 1e-12})  # exact-enough inner solves
     m, ps = unpack(sol.x)
     return m, ps.copy(), {"nfev": int(sol.nfev), "cost": float(sol.cost), "status": int(sol.status),
-                          "message": str(sol.message)}
+                          "message": str(sol.message), "method": "sparse"}
 
 
 def fit_poses(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:
     """Refit only the view poses with the model fixed (used for held-out views)."""
-    free = np.zeros(model.params.size, bool)
-    _, ps, _ = fit_bundle(model, poses, data, kind, free, max_nfev=50)
+    ps, _, _, _ = _refine_poses(model, np.asarray(poses, float), data, kind, iters=15)
     return ps
 
 

@@ -100,7 +100,7 @@ def transform_points(poses: np.ndarray, view: np.ndarray, points: np.ndarray) ->
         Board-frame points.
     """
     R = rotation_matrix(poses[:, :3])
-    return np.einsum("nij,nj->ni", R[view], points) + poses[view, 3:]
+    return (R[view] @ points[:, :, None])[:, :, 0] + poses[view, 3:]
 
 
 def transform_jacobian(poses: np.ndarray, view: np.ndarray, points: np.ndarray):
@@ -109,11 +109,11 @@ def transform_jacobian(poses: np.ndarray, view: np.ndarray, points: np.ndarray):
     ``d(R X)/d r = -R [X]x J_r(r)`` (Gallego and Yezzi 2015).
     """
     R = rotation_matrix(poses[:, :3])
-    Jr = _right_jacobian(poses[:, :3])
-    Rn = R[view]
-    pc = np.einsum("nij,nj->ni", Rn, points) + poses[view, 3:]
+    G = R @ _right_jacobian(poses[:, :3])  # R [X]x Jr = [R X]x R Jr
+    rx = (R[view] @ points[:, :, None])[:, :, 0]
+    pc = rx + poses[view, 3:]
     d = np.empty((points.shape[0], 3, 6))
-    d[:, :, :3] = -np.einsum("nij,njk,nkl->nil", Rn, skew(points), Jr[view])
+    d[:, :, :3] = -(skew(rx) @ G[view])
     d[:, :, 3:] = np.eye(3)
     return pc, d
 

@@ -145,7 +145,7 @@ def apply_inverse_model(a: np.ndarray, ud: np.ndarray) -> np.ndarray:
     return np.stack([u / G, v / G], axis=-1)
 
 
-def fit_inverse_model(model: PinholeBrown, step_px: int = 8) -> dict:
+def fit_inverse_model(model: PinholeBrown, step_px: int = 12) -> dict:
     """Step 4: the eight inverse-model parameters on a dense pixel grid, and their residual.
 
     Returns

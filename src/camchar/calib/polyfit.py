@@ -86,6 +86,12 @@ def fit_polyangle(data: CalibData, order: int, start) -> Fitted:
     """
     model0, poses0 = start
     seed = poly_from_model(model0, order, np.concatenate([data.pixels, model0.pixel_grid(24)]))
-    model, poses, info = fit_bundle(seed, poses0, data, "angle")
-    return Fitted(model, poses, data, "angle", np.ones(model.params.size, bool),
-                  {"order": int(order), "solver": info})
+    # A roll of the camera frame about the optical axis is absorbed by the poses; fix the gauge
+    # by holding the inclination's column term el_10 at 0 (rows through the origin are level).
+    free = np.ones(seed.params.size, bool)
+    free[seed.n_terms] = False
+    p = seed.params.copy()
+    p[seed.n_terms] = 0.0
+    model, poses, info = fit_bundle(seed.with_params(p), poses0, data, "angle", free)
+    return Fitted(model, poses, data, "angle", free, {"order": int(order), "solver": info,
+                                                      "gauge": "el_10 = 0 (roll fixed)"})

@@ -1,0 +1,196 @@
+"""``camchar calibrate``: images, a detections file or control points -> calibrated camera models.
+
+Examples::
+
+    camchar calibrate shots/ --pattern chessboard --cols 9 --rows 6 --spacing 0.026 --out cal
+    camchar calibrate cal/detections.json --out cal2 --models all --order 5
+    camchar calibrate points.csv --image-size 768x576 --out cal3 --models heikkila,poly3
+"""
+
+from __future__ import annotations
+
+import glob
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from camchar.cli.common import EXIT_OK, EXIT_PARTIAL, console, handle_errors, info, print_json, state
+from camchar.errors import InputError
+from camchar.io.atomic import check_writable
+
+_IMAGE_EXT = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm"}
+_EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
+
+
+def _image_paths(inputs: list[str]) -> list[Path]:
+    out = []
+    for s in inputs:
+        p = Path(s)
+        if p.is_dir():
+            out += sorted(q for q in p.iterdir() if q.suffix.lower() in _IMAGE_EXT)
+        elif any(c in s for c in "*?["):
+            out += sorted(Path(q) for q in glob.glob(s) if Path(q).suffix.lower() in _IMAGE_EXT)
+        elif p.is_file():
+            out.append(p)
+        else:
+            raise InputError("no such file or folder", s)
+    if not out:
+        raise InputError(f"no images found in {', '.join(inputs)}")
+    return out
+
+
+def _parse_size(s: str | None):
+    if s is None:
+        return None
+    try:
+        w, h = (int(v) for v in s.lower().replace(",", "x").split("x"))
+    except ValueError:
+        raise InputError(f"--image-size must look like 768x576, got {s!r}") from None
+    return w, h
+
+
+def _board(pattern, cols, rows, spacing):
+    from camchar.targets import Board
+
+    given = [v is not None for v in (pattern, cols, rows, spacing)]
+    if not any(given):
+        return None
+    if not all(given[1:]):
+        raise InputError("give the board completely: --cols, --rows and --spacing (and --pattern)")
+    return Board(pattern or "chessboard", int(cols), int(rows), float(spacing))
+
+
+def _load(inputs, board, image_size, workers):
+    """(CalibData, rejected views, DetectionSet or None)."""
+    from camchar.calib.inputs import from_detections, read_control_points
+
+    if len(inputs) == 1 and inputs[0].lower().endswith(".json"):
+        from camchar.detect import load_detections
+
+        dets = load_detections(inputs[0])
+        if board is not None:
+            b = dets.board
+            if (b.pattern, b.cols, b.rows) != (board.pattern, board.cols, board.rows):
+                raise InputError(f"the detections are of a {b.cols}x{b.rows} {b.pattern} board, not the "
+                                 f"{board.cols}x{board.rows} {board.pattern} given on the command line", inputs[0])
+            if abs(b.spacing_m - board.spacing_m) > 1e-9:
+                raise InputError(f"the detections file says spacing {b.spacing_m} m, the command line "
+                                 f"{board.spacing_m} m", inputs[0])
+        data, rejected = from_detections(dets, inputs[0])
+        return data, rejected, dets
+    if len(inputs) == 1 and inputs[0].lower().endswith(".csv"):
+        data = read_control_points(inputs[0], image_size)
+        if board is not None:
+            data.meta["board"] = board
+        return data, [], None
+    if board is None:
+        raise InputError("images need the board: --pattern, --cols, --rows, --spacing")
+    paths = _image_paths(inputs)
+    try:
+        from camchar.detect import detect_images
+    except ImportError:
+        raise InputError("image detection is not available in this build; run 'camchar detect' or pass a "
+                         "detections .json") from None
+    dets = detect_images(paths, board, workers=workers)
+    data, rejected = from_detections(dets, str(inputs[0]))
+    data.meta["source"] = ", ".join(inputs)
+    return data, rejected, dets
+
+
+def _export(res, out: Path, force: bool) -> list[str]:
+    """Write each model in every format it can be expressed in; return messages for skipped ones."""
+    msgs = []
+    try:
+        from camchar.calib.formats import FORMATS_FOR_MODEL, output_name, write_model
+    except ImportError as e:
+        return [f"model files not written: the formats module is unavailable ({e}); calibration.json has them"]
+    for name, fr in res.fits.items():
+        for fmt in FORMATS_FOR_MODEL(fr.model):
+            if fmt not in _EXPORT_FORMATS:
+                continue
+            fn = output_name(name, fmt)
+            try:
+                write_model(out / fn, fr.model, fmt, force=force)
+                fr.files[fmt] = fn
+            except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
+                msgs.append(f"{name}: {fmt} not written ({e})")
+    return msgs
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("calibrate")
+    @handle_errors
+    def calibrate_cmd(
+        inputs: List[str] = typer.Argument(..., help="Image folder(s)/glob(s), a detections .json, or a control-point .csv."),
+        out: Path = typer.Option(..., "--out", "-o", help="Output folder."),
+        pattern: Optional[str] = typer.Option(None, help="Board pattern: chessboard, charuco, dots, acircles."),
+        cols: Optional[int] = typer.Option(None, help="Features per row (inner corners for a chessboard)."),
+        rows: Optional[int] = typer.Option(None, help="Features per column."),
+        spacing: Optional[float] = typer.Option(None, help="Square size / dot pitch in metres."),
+        models: Optional[str] = typer.Option(None, help="Comma list of heikkila, poly1, poly3, polyN, opencv5, "
+                                             "opencv8, fisheye, mrcal-opencv8, mrcal-splined, or 'all'."),
+        order: Optional[int] = typer.Option(None, help="Also fit a polynomial angle model of this order (e.g. 5)."),
+        image_size: Optional[str] = typer.Option(None, "--image-size", help="WIDTHxHEIGHT (control-point CSV)."),
+        no_cv: bool = typer.Option(False, "--no-cv", help="Skip leave-views-out cross-validation."),
+        workers: int = typer.Option(2, help="Parallel detection workers."),
+        force: bool = typer.Option(False, "--force", help="Overwrite existing results."),
+        json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+    ) -> None:
+        """Calibrate a camera: every requested model, with uncertainties, diagnostics and export files."""
+        from camchar.calib.calibrate import calibrate, parse_models
+        from camchar.detect import save_detections
+
+        names = parse_models(models, order)
+        board = _board(pattern, cols, rows, spacing)
+        cal_path, det_path = out / "calibration.json", out / "detections.json"
+        check_writable(cal_path, force)
+        check_writable(det_path, force)
+        data, rejected, dets = _load(inputs, board, _parse_size(image_size), workers)
+        res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
+                        n_views_total=(len(dets.views) if dets is not None else None),
+                        on_model=(lambda n: None) if state.quiet else (lambda n: None))
+        out.mkdir(parents=True, exist_ok=True)
+        if dets is not None:
+            save_detections(det_path, dets, force=True)
+        msgs = _export(res, out, force)
+        res.warnings += msgs
+        res.save(cal_path, force=True)
+        partial = bool(res.data_summary["rejected"]) or len(res.fits) < len(names)
+        if json_out:
+            print_json({"out": str(out), "recommended": res.recommended, "comparison": res.comparison,
+                        "data": {k: v for k, v in res.data_summary.items()}, "warnings": res.warnings,
+                        "files": {n: f.files for n, f in res.fits.items()}})
+        else:
+            _print_summary(res, out)
+        raise typer.Exit(EXIT_PARTIAL if partial else EXIT_OK)
+
+
+def _print_summary(res, out: Path) -> None:
+    from rich.table import Table
+
+    d = res.data_summary
+    info(f"{d['n_views_used']} of {d['n_views_total']} views, {d['n_points_used']} points, "
+         f"{d['n_outliers']} outliers dropped")
+    t = Table(show_header=True, header_style="bold")
+    for c in ("model", "rms/pt px", "rms/coord px", "cv px", "fx", "fy", "cx", "cy", "fov h/v/d deg"):
+        t.add_column(c, justify="right" if c != "model" else "left")
+
+    def fmt(v, p=3):
+        return "-" if v is None else f"{v:.{p}f}"
+
+    for r in res.comparison:
+        fov = r["fov_deg"]
+        t.add_row(r["model"], fmt(r["rms_per_point_px"]), fmt(r["rms_per_coordinate_px"]), fmt(r["cv_rms_px"]),
+                  fmt(r["fx"], 1), fmt(r["fy"], 1), fmt(r["cx"], 1), fmt(r["cy"], 1),
+                  f"{fov['horizontal']:.1f}/{fov['vertical']:.1f}/{fov['diagonal']:.1f}")
+    if not state.quiet:
+        console.print(t)
+    if res.recommended:
+        info(f"recommended: {res.recommended['model']} - {res.recommended['reason']}")
+    for n, f in res.fits.items():
+        for w in f.warnings:
+            info(f"[yellow]warning[/] {n}: {w}")
+    for w in res.warnings:
+        info(f"[yellow]warning[/] {w}")
+    info(f"wrote {out / 'calibration.json'}")
