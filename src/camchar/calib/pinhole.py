@@ -135,7 +135,7 @@ class _BrownFamily(CameraModel):
             dxy_dP[:, 1, 1] = 1 / Z
             dxy_dP[:, 0, 2] = -X / Z**2
             dxy_dP[:, 1, 2] = -Y / Z**2
-        d_pts = f[None, :, None] * np.einsum("nij,njk->nik", dxy, dxy_dP)
+        d_pts = f[None, :, None] * (dxy @ dxy_dP)
         d_par = np.zeros((n, 2, p.size))
         d_par[:, 0, 0] = xyd[:, 0]
         d_par[:, 1, 1] = xyd[:, 1]
