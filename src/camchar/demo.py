@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from camchar.errors import OutputExistsError
 from camchar.io.atomic import atomic_write_json
 from camchar.reports.results import Skipped
@@ -63,25 +65,78 @@ def _need(module: str, *names: str):
 
 
 # --- steps ----------------------------------------------------------------------------------
-def _calibration(out: Path, pattern: str, quick: bool, seed: int) -> None:
-    (render_calibration_set,) = _need("camchar.synth", "render_calibration_set")
+_BOARDS = {"chessboard": ("chessboard", 9, 6, 0.026), "dots": ("dots", 7, 5, 0.03)}
+_EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
+
+
+def _export_models(res, out: Path) -> None:
+    """Each fitted model in every format it can be expressed in (as ``camchar calibrate`` does)."""
+    try:
+        from camchar.calib.formats import FORMATS_FOR_MODEL, output_name, write_model
+    except ImportError as e:
+        res.warnings.append(f"model files not written: camchar.calib.formats unavailable ({e})")
+        return
+    for name, fr in res.fits.items():
+        for fmt in FORMATS_FOR_MODEL(fr.model):
+            if fmt not in _EXPORT_FORMATS:
+                continue
+            fn = output_name(name, fmt)
+            try:
+                write_model(out / fn, fr.model, fmt, force=True)
+                fr.files[fmt] = fn
+            except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
+                res.warnings.append(f"{name}: {fmt} not written ({e})")
+
+
+def _calibration(out: Path, pattern: str, quick: bool, seed: int, notes: list[Skipped]) -> None:
+    (calibrate,) = _need("camchar.calib.calibrate", "calibrate")
     (preset_camera,) = _need("camchar.synth.cameras", "preset_camera")
-    (detect_images,) = _need("camchar.detect", "detect_images")
-    (calibrate_detections,) = _need("camchar.calib", "calibrate_detections")
-    from camchar.detect.result import save_detections
+    from camchar.calib.inputs import from_detections
     from camchar.targets import Board
 
-    board = Board("chessboard", 9, 6, 0.026) if pattern == "chessboard" else Board("dots", 7, 5, 0.03)
+    board = Board(*_BOARDS[pattern])
     n = 8 if quick else 16
-    images_dir = out / "images"
     cam = preset_camera("eyecam")
-    render_calibration_set(cam, board, images_dir, n_views=n, seed=seed)
-    dets = detect_images(sorted(images_dir.glob("*.png")), board)
-    save_detections(out / "detections.json", dets, force=True)
-    calibrate_detections(dets, out, force=True)
+    try:
+        (render_calibration_set,) = _need("camchar.synth", "render_calibration_set")
+        (detect_images,) = _need("camchar.detect", "detect_images")
+    except _Unavailable as e:
+        # Honest fallback: feature positions projected through the eyecam preset with 0.2 px
+        # noise stand in for rendered and detected images; the report says so.
+        notes.append(Skipped(f"{out.name} images and detection",
+                             f"not run ({e}); calibrated from synthetic feature positions (eyecam preset, "
+                             "0.2 px noise) instead of rendered images"))
+        data = _synthetic_observations(cam, board, n, seed)
+        res = calibrate(data, ("heikkila", "poly1", "poly3", "opencv5"), cross_validate=not quick)
+    else:
+        from camchar.detect.result import save_detections
+
+        images = out / "images"
+        render_calibration_set(cam, board, images, n_views=n, seed=seed)
+        dets = detect_images(sorted(images.glob("*.png")), board)
+        save_detections(out / "detections.json", dets, force=True)
+        data, rejected = from_detections(dets, str(images))
+        data.meta["source"] = f"{len(dets.views)} synthetic eyecam images ({pattern}), camchar demo"
+        res = calibrate(data, ("heikkila", "poly1", "poly3", "opencv5"), rejected=rejected,
+                        n_views_total=len(dets.views), cross_validate=not quick)
+    _export_models(res, out)
+    res.save(out / "calibration.json", force=True)
 
 
-def _colour(out: Path, quick: bool, seed: int) -> None:
+def _synthetic_observations(cam, board, n: int, seed: int):
+    from camchar.calib.bundle import synthetic_data
+    from camchar.synth.poses import sample_poses
+
+    poses = sample_poses(cam, board, n, seed=seed)
+    P = np.array([[*p.rvec, *p.tvec] for p in poses], dtype=float)
+    data = synthetic_data(cam, board, P, noise_px=0.2, seed=seed,
+                          names=[f"synthetic-{board.pattern}-{i:02d}" for i in range(len(poses))])
+    data.meta["board"] = board
+    data.meta["source"] = f"{len(poses)} synthetic {board.pattern} views (projected points, no images)"
+    return data
+
+
+def _colour(out: Path, quick: bool, seed: int, notes: list) -> None:
     (write_experiment2,) = _need("camchar.synth.led_scene", "write_experiment2")
     (analyse,) = _need("camchar.colour", "analyse_manifest")
     images = out / "images"
@@ -89,7 +144,7 @@ def _colour(out: Path, quick: bool, seed: int) -> None:
     analyse(truth["manifest"], out, force=True)
 
 
-def _visibility(out: Path, quick: bool, seed: int) -> None:
+def _visibility(out: Path, quick: bool, seed: int, notes: list) -> None:
     (choose_led,) = _need("camchar.atmosphere", "choose_led")
     cam_model = None
     cal = out.parent / "calibration" / "calibration.json"
@@ -98,10 +153,10 @@ def _visibility(out: Path, quick: bool, seed: int) -> None:
     choose_led(**MISSION, camera_model=cam_model, out_dir=out, force=True)
 
 
-#: Demo steps in order: output sub-folder -> function(out_dir, quick, seed).
-STEPS: dict[str, Callable[[Path, bool, int], None]] = {
-    "calibration": lambda o, q, s: _calibration(o, "chessboard", q, s),
-    "calibration-dots": lambda o, q, s: _calibration(o, "dots", q, s + 1),
+#: Demo steps in order: output sub-folder -> function(out_dir, quick, seed, notes).
+STEPS: dict[str, Callable[[Path, bool, int, list], None]] = {
+    "calibration": lambda o, q, s, n: _calibration(o, "chessboard", q, s, n),
+    "calibration-dots": lambda o, q, s, n: _calibration(o, "dots", q, s + 1, n),
     "colour": _colour,
     "visibility": _visibility,
 }
@@ -136,7 +191,7 @@ def run_demo(out_dir: str | Path, force: bool = False, quick: bool = False, seed
         sub = out / name
         sub.mkdir(exist_ok=True)
         try:
-            step(sub, quick, seed)
+            step(sub, quick, seed, outcome.skipped)
             log(f"{name}: done ({time.perf_counter() - t0:.1f} s)")
         except _Unavailable as e:
             outcome.skipped.append(Skipped(name, f"could not run in this build: {e}"))

@@ -146,3 +146,24 @@ def test_pages_render_to_png(results_dir, tmp_path):
         im = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
         assert im.shape[0] > im.shape[1]  # A4 portrait
         assert (im < 128).mean() > 0.005  # something is drawn on every page
+
+
+@pytest.mark.slow
+def test_demo_runs_and_reports_what_it_could_not_run(tmp_path):
+    out = tmp_path / "demo"
+    r = runner.invoke(app, ["demo", "--out", str(out), "--quick"])
+    assert r.exit_code in (0, 1), r.output
+    assert (out / "report.pdf").is_file() and "report:" in r.output
+    skipped = json.loads((out / "skipped.json").read_text())["skipped"]
+    text = pdf_text(out / "report.pdf")
+    assert "1 Summary" in text
+    for s in skipped:  # every step that could not run is named in the report
+        assert s["part"] in text
+    assert (r.exit_code == 1) == bool(skipped)
+    if (out / "calibration" / "calibration.json").is_file():
+        cal = json.loads((out / "calibration" / "calibration.json").read_text())
+        rec = cal["recommended"]["model"]
+        assert fmt_px(cal["models"][rec]["rms_per_point_px"]) in text
+        assert "3 Geometry" in text
+    r = runner.invoke(app, ["demo", "--out", str(out), "--quick"])
+    assert r.exit_code == 2 and "--force" in r.output

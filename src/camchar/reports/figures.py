@@ -146,8 +146,8 @@ def draw_per_view_rms(ax, rms_px: np.ndarray, flagged: np.ndarray | None = None,
     ax.axhline(med, color="0.3", lw=0.6, ls="--")
     ax.set_xlabel("view")
     ax.set_ylabel("RMS (px)")
-    if labels is not None and rms.size <= 30:
-        ax.set_xticks(np.arange(rms.size), labels, rotation=90, fontsize=5)
+    if labels is not None and rms.size <= 40 and max((len(str(x)) for x in labels), default=0) <= 4:
+        ax.set_xticks(np.arange(rms.size), labels, fontsize=5)
     ax.set_xlim(-0.7, rms.size - 0.3)
 
 
@@ -202,12 +202,20 @@ def draw_vector_field(ax, grid, disp, image_size, label="displacement (px)") -> 
     ax.set_title(label)
 
 
-def draw_scalar_map(ax, grid, values, image_size, label: str, cmap="viridis", levels=None):
-    """Filled contours of a scalar over the image grid; returns the mappable (for a colour bar)."""
+def draw_scalar_map(ax, grid, values, image_size, label: str, cmap="viridis", levels=None, vmax=None):
+    """Filled contours of a scalar over the image grid; returns the mappable (for a colour bar).
+
+    ``vmax`` caps the colour scale (values above it share the top colour), so that a few large
+    values at the corners do not flatten the rest of the map.
+    """
     cols = np.unique(grid[:, 0])
     rows = np.unique(grid[:, 1])
     V = np.asarray(values, dtype=float).reshape(rows.size, cols.size)
-    m = ax.contourf(cols, rows, V, levels=levels or 12, cmap=cmap)
+    if vmax is not None and np.isfinite(vmax) and vmax > np.nanmin(V):
+        levels = np.linspace(np.nanmin(V), vmax, 12)
+        m = ax.contourf(cols, rows, V, levels=levels, cmap=cmap, extend="max")
+    else:
+        m = ax.contourf(cols, rows, V, levels=levels or 12, cmap=cmap)
     ax.contour(cols, rows, V, levels=m.levels, colors="k", linewidths=0.2)
     _frame(ax, image_size)
     ax.set_title(label)

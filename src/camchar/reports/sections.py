@@ -426,7 +426,10 @@ def _geometry_model(doc, cr, name, m, size):
         flags = _outlier_views(m, labels)
         (ax,) = doc.axes(1.9, caption="Per-view RMS (px) after outlier rejection; red = view holding rejected "
                          "outliers; dashed = median.")
-        F.draw_per_view_rms(ax, pv, flags, labels)
+        F.draw_per_view_rms(ax, pv, flags, [str(i) for i in range(len(pv))])
+        if flags.any():
+            doc.paragraph("Views holding outliers: " + ", ".join(lab for lab, f in zip(labels, flags) if f) + ".",
+                          size=7.5)
     outl = m.get("outliers") or []
     if outl:
         doc.paragraph(f"Outliers rejected: {len(outl)}. " + "; ".join(
@@ -459,7 +462,8 @@ def _geometry_model(doc, cr, name, m, size):
             doc.fig.colorbar(mm, ax=ax, shrink=0.8)
         elif p == "diff":
             g, diff = F.model_difference(model, ref)
-            mm = F.draw_scalar_map(ax, g, diff, size, label=f"difference to {ref_name} (px)", cmap="inferno")
+            mm = F.draw_scalar_map(ax, g, diff, size, label=f"difference to {ref_name} (px)", cmap="inferno",
+                                   vmax=float(np.nanpercentile(diff, 95)))
             doc.fig.colorbar(mm, ax=ax, shrink=0.8)
             ax.set_title(f"vs {ref_name}: max {np.nanmax(diff):.3g} px", fontsize=7)
         elif p == "unc":
@@ -480,8 +484,9 @@ def _map_caption(panels, ref_name):
     if "az" in panels:
         bits.append("azimuth and inclination of each pixel's ray (the Mfitvid angle maps)")
     if "diff" in panels:
-        bits.append(f"reprojection difference to {ref_name} after the best rotation (mrcal's 'diff'); for a "
-                    "polynomial model this is its systematic error")
+        bits.append(f"reprojection difference to {ref_name} after the best rotation (mrcal's 'diff'; colour "
+                    "scale capped at the 95th percentile, the title gives the maximum); for a polynomial model "
+                    "this is its systematic error")
     if "unc" in panels:
         bits.append("projection uncertainty from the fit's covariance")
     return "Maps: " + "; ".join(bits) + "."
