@@ -16,7 +16,7 @@ eyecam:
   image_size: [768, 576]
   focal_px: 371.0
   psf_sigma_px: 1.1
-  halo_fraction: 0.04
+  halo_fraction: 0.01
   halo_sigma_px: 6.0
   sensitivities:
     R: [[605, 40, 1.0]]
@@ -24,7 +24,7 @@ eyecam:
     B: [[460, 35, 1.0]]
   crosstalk: [[1.0, 0.15, 0.05], [0.30, 1.0, 0.15], [0.25, 0.15, 1.0]]
   white_balance: auto
-  exposure: {mode: auto, target: 0.18, min: 0.02, max: 400.0, shutter_max: 4.0}
+  exposure: {mode: auto, target: 0.18, min: 0.02, max: 8.0, shutter_max: 1.0}
   knee: 0.70
   white_level: 236
   black_level: 16
