@@ -1,0 +1,233 @@
+"""Board poses for a synthetic calibration "dance".
+
+A good calibration set shows the board in every part of the image - the corners and edges
+pin down distortion - and tilted (up to 45-60 degrees) so that focal length and principal
+point separate from distance. :func:`sample_poses` cycles the board centre through the
+image centre, the four corners and the four edge midpoints, tilts it about a random axis
+in its plane and rolls it a little, at a distance that makes it fill a chosen fraction of
+the image, and keeps only poses whose features all land inside the image (or, with
+``partial=True``, some views that are deliberately cut by the image edge).
+
+Poses map board to camera: ``X_cam = R(rvec) @ X_board + tvec`` (OpenCV's convention).
+The roll stays within ``max_roll_deg`` (default 25 degrees) so that the board's +x axis
+runs roughly along the image +x axis, which is the orientation rule of
+:mod:`camchar.detect`.
+
+References
+----------
+- Zhang, Z. (2000). A flexible new technique for camera calibration. IEEE TPAMI 22(11).
+- Bouguet, J.-Y. Camera Calibration Toolbox for Matlab: advice on board orientations.
+
+Examples
+--------
+>>> from camchar.synth.cameras import preset_camera
+>>> from camchar.targets import Board
+>>> cam = preset_camera("eyecam")
+>>> poses = sample_poses(cam, Board("chessboard", 9, 6, 0.026), 4, seed=1)
+>>> len(poses), poses[0].rvec.shape
+(4, (3,))
+>>> poses == sample_poses(cam, Board("chessboard", 9, 6, 0.026), 4, seed=1)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from camchar.calib import CameraModel
+from camchar.errors import InputError
+from camchar.synth.patterns import sheet_bounds
+from camchar.targets import Board
+
+__all__ = ["Pose", "sample_poses", "project_board_points", "TARGET_FRACTIONS"]
+
+#: Where the board centre is aimed, as fractions of (width, height): centre, corners, edges.
+TARGET_FRACTIONS = np.array([
+    [0.5, 0.5], [0.18, 0.2], [0.82, 0.8], [0.82, 0.2], [0.18, 0.8],
+    [0.5, 0.15], [0.85, 0.5], [0.5, 0.85], [0.15, 0.5],
+])
+
+
+@dataclass(frozen=True, eq=False)
+class Pose:
+    """Board-to-camera pose: ``X_cam = R(rvec) @ X_board + tvec`` (metres, radians)."""
+
+    rvec: np.ndarray
+    tvec: np.ndarray
+
+    @property
+    def R(self) -> np.ndarray:
+        return cv2.Rodrigues(np.asarray(self.rvec, dtype=float).reshape(3, 1))[0]
+
+    def __eq__(self, other):
+        return isinstance(other, Pose) and np.array_equal(self.rvec, other.rvec) and np.array_equal(self.tvec, other.tvec)
+
+    def to_dict(self) -> dict:
+        return {"rvec": [float(v) for v in self.rvec], "tvec": [float(v) for v in self.tvec]}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Pose":
+        return cls(np.asarray(d["rvec"], dtype=float), np.asarray(d["tvec"], dtype=float))
+
+
+def project_board_points(camera: CameraModel, pose: Pose, points_board: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels of board points and whether each is in front of the camera.
+
+    Parameters
+    ----------
+    camera : CameraModel
+    pose : Pose
+    points_board : (N, 3) ndarray
+
+    Returns
+    -------
+    pixels : (N, 2) ndarray
+        NaN where the point cannot be imaged.
+    in_front : (N,) bool ndarray
+    """
+    pc = np.asarray(points_board, dtype=float) @ pose.R.T + np.asarray(pose.tvec, dtype=float)
+    return camera.project(pc), pc[:, 2] > 0
+
+
+def _rough_focal_px(camera: CameraModel) -> float:
+    px = camera.project(np.array([[0.0, 0.0, 1.0], [0.01, 0.0, 1.0]]))
+    return float(px[1, 0] - px[0, 0]) / 0.01
+
+
+def _rotation(tilt_rad, tilt_axis_rad, roll_rad):
+    axis = np.array([np.cos(tilt_axis_rad), np.sin(tilt_axis_rad), 0.0])
+    r_tilt = cv2.Rodrigues(axis * tilt_rad)[0]
+    r_roll = cv2.Rodrigues(np.array([0.0, 0.0, roll_rad]))[0]
+    return r_tilt @ r_roll
+
+
+def _inside(px, size, margin):
+    w, h = size
+    ok = np.all(np.isfinite(px), axis=1)
+    ok[ok] = (px[ok, 0] >= margin - 0.5) & (px[ok, 0] <= w - 0.5 - margin) & \
+             (px[ok, 1] >= margin - 0.5) & (px[ok, 1] <= h - 0.5 - margin)
+    return ok
+
+
+def sample_poses(
+    camera: CameraModel,
+    board: Board,
+    n_views: int,
+    seed: int = 0,
+    max_tilt_deg: float = 50.0,
+    max_roll_deg: float = 25.0,
+    fill: tuple[float, float] = (0.35, 0.65),
+    partial: bool = False,
+    partial_fraction: float = 0.3,
+    margin_px: float = 6.0,
+    min_spacing_px: float = 7.0,
+) -> list[Pose]:
+    """Deterministic board poses covering the image, like a calibration dance.
+
+    Parameters
+    ----------
+    camera : CameraModel
+    board : Board
+    n_views : int
+    seed : int
+        Same seed, same poses.
+    max_tilt_deg : float
+        Largest angle between the board normal and the line of sight to its centre.
+    max_roll_deg : float
+        Largest rotation of the board about its own normal.
+    fill : (float, float)
+        Range of board-diagonal to image-diagonal ratios.
+    partial : bool
+        When true, about ``partial_fraction`` of the views are pushed over an image edge so
+        that only 30-85 % of the features are visible; the others are fully visible.
+    margin_px : float
+        Fully visible views keep the board's outer squares this far inside the image.
+    min_spacing_px : float
+        Smallest image distance between neighbouring features.
+
+    Returns
+    -------
+    poses : list of Pose
+
+    References
+    ----------
+    - Zhang, Z. (2000). A flexible new technique for camera calibration. IEEE TPAMI 22(11).
+    """
+    if n_views < 1:
+        raise InputError(f"need at least one view, got {n_views}")
+    rng = np.random.default_rng(seed)
+    w, h = camera.image_size
+    feats = board.object_points()
+    x0, x1, y0, y1 = sheet_bounds(board)
+    centre_b = np.array([(feats[:, 0].min() + feats[:, 0].max()) / 2, (feats[:, 1].min() + feats[:, 1].max()) / 2, 0.0])
+    s = float(board.spacing_m)
+    if board.pattern in ("chessboard", "charuco"):
+        # The outer squares (and a bit of white) must be seen for a detector to close the grid.
+        fx0, fx1, fy0, fy1 = feats[:, 0].min() - s, feats[:, 0].max() + s, feats[:, 1].min() - s, feats[:, 1].max() + s
+    else:
+        fx0, fx1, fy0, fy1 = (feats[:, 0].min() - 0.75 * s, feats[:, 0].max() + 0.75 * s,
+                              feats[:, 1].min() - 0.75 * s, feats[:, 1].max() + 0.75 * s)
+    gx, gy = np.meshgrid(np.linspace(fx0, fx1, 12), np.linspace(fy0, fy1, 9))
+    keep_in = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+    sheet = np.array([[x0, y0, 0], [x1, y0, 0], [x0, y1, 0], [x1, y1, 0]], dtype=float)
+    board_diag = float(np.hypot(fx1 - fx0, fy1 - fy0))
+    f_px = _rough_focal_px(camera)
+    img_diag = float(np.hypot(w, h))
+    # neighbour pairs for the spacing check
+    n = board.cols
+    right = np.arange(board.n_points).reshape(board.rows, n)
+    pairs = np.concatenate([
+        np.column_stack([right[:, :-1].ravel(), right[:, 1:].ravel()]),
+        np.column_stack([right[:-1, :].ravel(), right[1:, :].ravel()]),
+    ])
+
+    poses = []
+    for i in range(n_views):
+        # every third view is cut by the image edge (only ChArUco detectors use such views)
+        want_partial = partial and (i % round(1 / partial_fraction) == round(1 / partial_fraction) - 1)
+        target = TARGET_FRACTIONS[i % len(TARGET_FRACTIONS)]
+        pose = None
+        for attempt in range(400):
+            shrink = 1.0 - min(attempt, 300) / 400  # pull towards the centre when it keeps failing
+            t = 0.5 + (target - 0.5) * shrink + rng.normal(0, 0.03, 2)
+            if want_partial:
+                # aim beyond the edge nearest the target so the board is cut
+                t = 0.5 + (target - 0.5) * 1.5 + rng.normal(0, 0.05, 2)
+            frac = rng.uniform(*fill) * (0.7 + 0.3 * shrink)
+            tilt = np.radians(max_tilt_deg) * np.sqrt(rng.uniform(0.05, 1.0))
+            R = _rotation(tilt, rng.uniform(0, 2 * np.pi), np.radians(rng.uniform(-max_roll_deg, max_roll_deg)))
+            depth = board_diag * f_px / (frac * img_diag)
+            ray = camera.unproject(np.array([t * [w, h]]))[0]
+            if not np.all(np.isfinite(ray)) or ray[2] <= 0:
+                continue
+            tvec = ray * (depth / ray[2]) - R @ centre_b
+            pose_try = Pose(cv2.Rodrigues(R)[0].ravel(), tvec)
+            _, front = project_board_points(camera, pose_try, sheet)
+            if not front.all() or np.min((sheet @ R.T + tvec)[:, 2]) < 0.05 * depth:
+                continue
+            px, front_f = project_board_points(camera, pose_try, feats)
+            vis = _inside(px, (w, h), 0.0) & front_f
+            if want_partial:
+                frac_vis = vis.mean()
+                if not (0.3 <= frac_vis <= 0.85):
+                    continue
+                # spacing among the visible features
+                pv = pairs[vis[pairs[:, 0]] & vis[pairs[:, 1]]]
+                if pv.size == 0 or np.min(np.linalg.norm(px[pv[:, 0]] - px[pv[:, 1]], axis=1)) < min_spacing_px:
+                    continue
+            else:
+                pk, fk = project_board_points(camera, pose_try, keep_in)
+                if not (fk.all() and _inside(pk, (w, h), margin_px).all()):
+                    continue
+                if np.min(np.linalg.norm(px[pairs[:, 0]] - px[pairs[:, 1]], axis=1)) < min_spacing_px:
+                    continue
+            pose = pose_try
+            break
+        if pose is None:
+            raise InputError(f"could not place the {board.cols}x{board.rows} {board.pattern} board in view {i + 1} "
+                             f"of a {w}x{h} camera (board too large or too small for the image?)")
+        poses.append(pose)
+    return poses
