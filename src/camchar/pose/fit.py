@@ -355,6 +355,8 @@ def fit_pose(
     if not np.all(np.isfinite(obs)):
         raise InputError("some pixels have no ray in this calibration (outside its domain)")
     fun = _residual_fun(markers, obs, sigma_rad)
+    span = float(np.max(np.linalg.norm(markers - markers.mean(axis=0), axis=1)))
+    runaway_m = 1e3 * max(span, 1e-3)
     starts = pose_starts(model, markers, px, start_xyz) if starts is None else list(starts)
     minima: list[dict] = []
     for name, p0 in starts:
@@ -363,8 +365,9 @@ def fit_pose(
             continue
         p, chi2, it, conv = levenberg_marquardt(fun, p0)
         p = normalise_pose(p)
-        # a pose with markers behind the camera is not a physical solution
-        if np.any(marker_body(p, markers)[:, 0] <= 0):
+        # a pose with markers behind the camera is not a physical solution, nor is a camera
+        # that ran away to where the target shrinks to a point (what an upside-down start does)
+        if np.any(marker_body(p, markers)[:, 0] <= 0) or np.linalg.norm(p[:3]) > runaway_m:
             continue
         for m in minima:
             if _same_pose(m["params"], p):
@@ -375,7 +378,10 @@ def fit_pose(
         else:
             minima.append({"params": p, "chi2": chi2, "iterations": it, "converged": conv, "starts": [name]})
     if not minima:
-        raise InputError("no start converged to a pose with all markers in front of the camera")
+        raise InputError(
+            "no start converged to a pose with all markers in front of the camera "
+            f"(tried {', '.join(n for n, _ in starts)})"
+        )
     minima.sort(key=lambda m: m["chi2"])
     best = minima[0]
     p = best["params"]
