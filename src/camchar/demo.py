@@ -112,7 +112,7 @@ def _calibration(out: Path, pattern: str, quick: bool, seed: int, notes: list[Sk
         from camchar.detect.result import save_detections
 
         images = out / "images"
-        render_calibration_set(cam, board, images, n_views=n, seed=seed)
+        render_calibration_set(cam, board, n, seed, images, force=True)
         dets = detect_images(sorted(images.glob("*.png")), board)
         save_detections(out / "detections.json", dets, force=True)
         data, rejected = from_detections(dets, str(images))
@@ -145,12 +145,17 @@ def _colour(out: Path, quick: bool, seed: int, notes: list) -> None:
 
 
 def _visibility(out: Path, quick: bool, seed: int, notes: list) -> None:
-    (choose_led,) = _need("camchar.atmosphere", "choose_led")
-    cam_model = None
-    cal = out.parent / "calibration" / "calibration.json"
-    if cal.is_file():
-        cam_model = cal
-    choose_led(**MISSION, camera_model=cam_model, out_dir=out, force=True)
+    (choose_led, write_visibility) = _need("camchar.atmosphere.visibility", "choose_led", "write_visibility")
+    (get_camera, get_background, camera_from_calibration) = _need(
+        "camchar.atmosphere.observer", "get_camera", "get_background", "camera_from_calibration")
+    cam = get_camera("eyecam")
+    model = out.parent / "calibration" / "heikkila.cameramodel"
+    if model.is_file():  # this camera's angle per pixel, from the demo's own calibration
+        cam = camera_from_calibration(cam, model)
+    bg = get_background(MISSION["background"])
+    table, rec = choose_led(MISSION["altitude_km"], MISSION["range_m"], cam, bg)
+    write_visibility(out, table=table, recommendation=rec, altitude_km=MISSION["altitude_km"],
+                     range_m=MISSION["range_m"], camera=cam, background=bg)
 
 
 #: Demo steps in order: output sub-folder -> function(out_dir, quick, seed, notes).
