@@ -1,0 +1,354 @@
+"""Marker visibility: detection range, required intensity and power, LED choice, visibility.json.
+
+Horizontal line of sight at the flight altitude (the follower and the marker fly together);
+transmittance from :func:`camchar.atmosphere.extinction` per nm, the camera model of
+:mod:`camchar.atmosphere.observer`.
+
+``visibility.json`` (schema ``"camchar.visibility/1"``), written by :func:`write_visibility`::
+
+    {
+      "schema": "camchar.visibility/1",
+      "inputs": {"altitude_km", "range_m", "background": {name, luminance_cd_m2, horizon_cd_m2},
+                 "camera": CameraSpec dict, "visibility_km" (null = Elterman clear ~23 km),
+                 "snr_threshold", "clutter_contrast", "method"},
+      "table": [ {"rank", "led", "colour", "peak_nm", "required_radiant_W_sr",
+                  "required_luminous_cd", "required_electrical_W", "datasheet_radiant_W_sr",
+                  "datasheet_luminous_cd", "margin" (at the datasheet intensity; >= 1 detected),
+                  "max_range_m" (datasheet intensity), "limiting", "transmittance", "feasible"} ...],
+      "recommendation": "one sentence",
+      "curves": {
+        "snr_vs_range": {"range_m": [...], "snr": {led: [...]}, "threshold": 6},
+        "range_vs_altitude": {"altitude_km": [...], "max_range_m": {led: [...]}},
+        "range_vs_background": {"luminance_cd_m2": [...], "max_range_m": {led: [...]}},
+        "extinction_vs_altitude": {"altitude_km": [...], "total_km": {led: [...]}}
+      },
+      "study_table": [rows of camchar.atmosphere.study.study_comparison()],
+      "plots": {"extinction_vs_altitude": "extinction_vs_altitude.png", "transmittance_vs_range": ...,
+                "snr_vs_range": ..., "range_vs_background": ...}   (PNG; a PDF of each beside it)
+    }
+
+Ranges in metres, coefficients in km^-1, intensities on the LED axis.
+
+References
+----------
+- Elterman (1968); Koschmieder (1924); Ohno (2005) — see :mod:`camchar.atmosphere`.
+
+Examples
+--------
+>>> from camchar.atmosphere.led import get_led
+>>> from camchar.atmosphere.observer import get_camera, get_background
+>>> d = detect(get_led("L-53SRC-DW"), 5.0, 0.0, get_camera("eyecam"), get_background("indoor"))
+>>> d.detected, d.signal_clipped, d.limiting
+(True, True, 'background (shot noise)')
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from camchar.atmosphere.elterman import extinction
+from camchar.atmosphere.led import WAVELENGTHS_NM, LedSpec, load_leds, photopic_V, relative_intensity
+from camchar.atmosphere.observer import (
+    CLUTTER_CONTRAST, SNR_THRESHOLD, Background, CameraSpec, allard_illuminance_lux, camera_detection,
+    threshold_illuminance_lux,
+)
+from camchar.errors import InputError
+
+__all__ = [
+    "spectral_transmittance", "detect", "snr_vs_range", "max_detection_range", "required_intensity",
+    "choose_led", "human_max_range", "visibility_report", "write_visibility", "CANDIDATES",
+]
+
+#: LEDs ranked by ``choose_led`` by default: one per colour plus the study's two Kingbrights.
+CANDIDATES = ("hp-deep-red-660", "hp-red-630", "hp-amber-590", "hp-green-528", "hp-blue-470",
+              "hp-royal-blue-450", "hp-nir-850", "L-53SRC-DW", "L-53SGC")
+
+
+@lru_cache(maxsize=256)
+def _beta_km(altitude_km: float, visibility_km, method: str) -> np.ndarray:
+    return np.asarray(extinction(WAVELENGTHS_NM, altitude_km, method=method, visibility_km=visibility_km).total_km)
+
+
+def spectral_transmittance(altitude_km, range_m, visibility_km=None, method="elterman1968") -> np.ndarray:
+    """Horizontal-path transmittance on ``WAVELENGTHS_NM`` (300-1100 nm).
+
+    Examples
+    --------
+    >>> float(spectral_transmittance(1.0, 0.0).min())
+    1.0
+    """
+    r = float(range_m)
+    if not np.isfinite(r) or r < 0:
+        raise InputError(f"range must be a non-negative number of metres, got {range_m}")
+    return np.exp(-_beta_km(float(altitude_km), visibility_km, method) * r / 1000.0)
+
+
+def detect(led: LedSpec, range_m, altitude_km, camera: CameraSpec, background: Background, visibility_km=None,
+           off_axis_deg=0.0, intensity_scale=1.0, snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST,
+           exposure_s=None, method="elterman1968"):
+    """Camera detection of one LED (see :func:`camchar.atmosphere.observer.camera_detection`)."""
+    spec = led.spectrum() * float(relative_intensity(off_axis_deg, led.half_angle_deg)) * float(intensity_scale)
+    T = spectral_transmittance(altitude_km, range_m, visibility_km, method)
+    return camera_detection(spec, range_m, T, camera, background, snr_threshold, clutter_contrast, exposure_s)
+
+
+def snr_vs_range(led, ranges_m, altitude_km, camera, background, **kw) -> np.ndarray:
+    """SNR (with clipping) at each range."""
+    return np.array([detect(led, r, altitude_km, camera, background, **kw).snr for r in np.asarray(ranges_m, float)])
+
+
+def max_detection_range(led, altitude_km, camera, background, r_min=0.1, r_max=1e5, **kw) -> float:
+    """Largest range (m) at which :func:`detect` says detected (bisection in log range); 0 if never.
+
+    Detection is monotonic in range for this model (signal falls as T/d^2, background does not grow).
+    """
+    def ok(r):
+        return detect(led, r, altitude_km, camera, background, **kw).detected
+
+    if not ok(r_min):
+        return 0.0
+    if ok(r_max):
+        return float(r_max)
+    lo, hi = np.log(r_min), np.log(r_max)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(np.exp(mid)) else (lo, mid)
+    return float(np.exp(lo))
+
+
+@dataclass
+class Requirement:
+    led: str
+    colour: str
+    peak_nm: float
+    required_radiant_W_sr: float
+    required_luminous_cd: float
+    required_electrical_W: float
+    datasheet_radiant_W_sr: float
+    datasheet_luminous_cd: float
+    margin: float
+    max_range_m: float
+    limiting: str
+    transmittance: float
+    feasible: bool
+
+    def to_dict(self):
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+def required_intensity(led: LedSpec, range_m, altitude_km, camera, background, visibility_km=None,
+                       snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="elterman1968",
+                       with_range=True) -> Requirement:
+    """On-axis intensity (and electrical power) this LED type needs to be detected at ``range_m``.
+
+    The signal is linear in the intensity, so the requirement is solved in closed form:
+    ``S >= max(k^2/2 + sqrt(k^4/4 + k^2 N), c (B + D))`` with ``N = B + D + r^2``; infeasible
+    when that exceeds the well left above the background (saturation) or the camera has no
+    response at the LED's wavelength.
+    """
+    d1 = detect(led, range_m, altitude_km, camera, background, visibility_km, snr_threshold=snr_threshold,
+                clutter_contrast=clutter_contrast, method=method)
+    per_unit = d1.signal_unclipped_e / led.radiant_intensity_W_sr  # electrons per W/sr
+    k = snr_threshold
+    n = d1.background_e + d1.dark_e + camera.read_noise_e**2
+    s_req = max(0.5 * k * k + np.sqrt(0.25 * k**4 + k * k * n), clutter_contrast * (d1.background_e + d1.dark_e))
+    room = camera.full_well_e - d1.background_e - d1.dark_e
+    feasible = per_unit > 0 and s_req <= room
+    i_req = s_req / per_unit if per_unit > 0 else np.inf
+    if not feasible:
+        i_req_out = np.inf
+    else:
+        i_req_out = float(i_req)
+    limiting = d1.limiting if feasible else ("saturation" if per_unit > 0 else "no camera response")
+    rng = max_detection_range(led, altitude_km, camera, background, visibility_km=visibility_km,
+                              snr_threshold=snr_threshold, clutter_contrast=clutter_contrast,
+                              method=method) if with_range else float("nan")
+    return Requirement(
+        led.name, led.colour, led.peak_nm, i_req_out, i_req_out * led.efficacy_lm_W,
+        float(led.power_for_radiant_intensity_W(i_req_out)), led.radiant_intensity_W_sr, led.luminous_intensity_cd,
+        d1.margin, rng, limiting, d1.band_transmittance, bool(feasible))
+
+
+def choose_led(altitude_km, range_m, camera, background, visibility_km=None, leds=None,
+               snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="elterman1968"):
+    """Rank LEDs by the electrical power they need for detection at ``range_m``.
+
+    Returns
+    -------
+    table : list of dict (ranked, feasible first), recommendation : str
+    """
+    if leds is None:
+        allleds = load_leds()
+        leds = [allleds[n] for n in CANDIDATES]
+    reqs = [required_intensity(l, range_m, altitude_km, camera, background, visibility_km, snr_threshold,
+                               clutter_contrast, method) for l in leds]
+    reqs.sort(key=lambda r: (not r.feasible, r.required_electrical_W))
+    table = []
+    for i, r in enumerate(reqs, 1):
+        d = r.to_dict()
+        d["rank"] = i
+        table.append(d)
+    best = reqs[0]
+    if not best.feasible:
+        rec = (f"No LED can be detected at {range_m:g} m against {background.luminance_cd_m2:g} cd/m^2 with the "
+               f"{camera.name} camera: the background fills the pixel ({best.limiting}); use a smaller aperture, "
+               "a narrow-band filter at the LED wavelength, or a camera with a shorter minimum exposure.")
+    else:
+        own = "already enough" if best.margin >= 1 else f"{best.required_electrical_W:.3g} W electrical needed"
+        rec = (f"Use {best.led} ({best.colour}, {best.peak_nm:g} nm): it needs {best.required_luminous_cd:.3g} cd "
+               f"({best.required_radiant_W_sr * 1e3:.3g} mW/sr, {best.required_electrical_W:.3g} W) on axis at "
+               f"{range_m:g} m, {altitude_km:g} km; one datasheet unit gives margin {best.margin:.2g} ({own}); "
+               f"limited by {best.limiting}.")
+    return table, rec
+
+
+def human_max_range(led: LedSpec, altitude_km, background: Background, visibility_km=None,
+                    threshold_method="ICAO Doc 9328 (unverified)") -> float:
+    """Allard's-law range (m) for the eye: ``I T(d) / d^2 = E_t(B)`` with photopic band transmittance."""
+    et = float(threshold_illuminance_lux(background.luminance_cd_m2, threshold_method))
+    v = photopic_V() * led.spectrum()
+    beta = _beta_km(float(altitude_km), visibility_km, "elterman1968")
+
+    def e(d):
+        t = float(np.trapezoid(v * np.exp(-beta * d / 1000.0), WAVELENGTHS_NM) / np.trapezoid(v, WAVELENGTHS_NM))
+        return allard_illuminance_lux(led.luminous_intensity_cd, t, d)
+
+    lo, hi = np.log(0.01), np.log(1e6)
+    if e(np.exp(lo)) < et:
+        return 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if e(np.exp(mid)) >= et else (lo, mid)
+    return float(np.exp(lo))
+
+
+# --- report ------------------------------------------------------------------------------------
+
+def _curve_leds(table, n=5):
+    leds = load_leds()
+    names, seen = [], set()
+    for row in table:
+        if row["colour"] not in seen and len(names) < n:
+            names.append(row["led"])
+            seen.add(row["colour"])
+    return [leds[nm] for nm in names]
+
+
+def visibility_report(altitude_km, range_m, camera, background, visibility_km=None,
+                      snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="elterman1968",
+                      curve_points=24) -> dict:
+    """Everything ``visibility.json`` holds (see the module docstring for the schema)."""
+    from camchar.atmosphere.observer import get_background as _bg
+    from camchar.atmosphere.study import study_comparison
+
+    table, rec = choose_led(altitude_km, range_m, camera, background, visibility_km,
+                            snr_threshold=snr_threshold, clutter_contrast=clutter_contrast, method=method)
+    leds = _curve_leds(table)
+    kw = dict(visibility_km=visibility_km, snr_threshold=snr_threshold, clutter_contrast=clutter_contrast, method=method)
+    ranges = np.geomspace(1.0, max(10.0 * range_m, 100.0), curve_points)
+    alts = np.linspace(0.0, 20.0, 9)
+    lums = np.geomspace(1e-3, 3e4, 12)
+    curves = {
+        "snr_vs_range": {"range_m": ranges, "threshold": snr_threshold,
+                         "snr": {l.name: snr_vs_range(l, ranges, altitude_km, camera, background, **kw) for l in leds}},
+        "range_vs_altitude": {"altitude_km": alts, "max_range_m": {
+            l.name: [max_detection_range(l, a, camera, background, **kw) for a in alts] for l in leds}},
+        "range_vs_background": {"luminance_cd_m2": lums, "max_range_m": {
+            l.name: [max_detection_range(l, altitude_km, camera, _bg(luminance_cd_m2=b), **kw) for b in lums]
+            for l in leds}},
+        "extinction_vs_altitude": {"altitude_km": np.arange(0.0, 50.1, 1.0), "total_km": {
+            l.name: extinction(l.peak_nm, np.arange(0.0, 50.1, 1.0), method=method, visibility_km=visibility_km).total_km
+            for l in leds}},
+        "transmittance_vs_range": {"range_m": ranges, "transmittance": {
+            l.name: [float(np.exp(-extinction(l.peak_nm, altitude_km, visibility_km=visibility_km).total_km * r / 1000))
+                     for r in ranges] for l in leds}},
+    }
+    return {
+        "schema": "camchar.visibility/1",
+        "inputs": {"altitude_km": altitude_km, "range_m": range_m,
+                   "background": {"name": background.name, "luminance_cd_m2": background.luminance_cd_m2,
+                                  "horizon_cd_m2": background.horizon_cd_m2},
+                   "camera": camera.to_dict(), "visibility_km": visibility_km, "snr_threshold": snr_threshold,
+                   "clutter_contrast": clutter_contrast, "method": method},
+        "table": table,
+        "recommendation": rec,
+        "curves": curves,
+        "study_table": study_comparison(),
+        "plots": {},
+    }
+
+
+def _plots(report, out_dir) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from camchar.io.atomic import atomic_write_bytes
+
+    cv = report["curves"]
+    out = {}
+
+    def save(fig, stem):
+        import io
+
+        for ext in ("png", "pdf"):
+            buf = io.BytesIO()
+            fig.savefig(buf, format=ext, dpi=120, bbox_inches="tight")
+            atomic_write_bytes(out_dir / f"{stem}.{ext}", buf.getvalue())
+        plt.close(fig)
+        out[stem] = f"{stem}.png"
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    c = cv["extinction_vs_altitude"]
+    for name, v in c["total_km"].items():
+        ax.semilogx(v, c["altitude_km"], label=name)
+    ax.set(xlabel="extinction (km$^{-1}$)", ylabel="altitude (km)", title="Elterman extinction")
+    ax.legend(fontsize=7)
+    save(fig, "extinction_vs_altitude")
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    c = cv["transmittance_vs_range"]
+    for name, v in c["transmittance"].items():
+        ax.semilogx(c["range_m"], v, label=name)
+    ax.set(xlabel="range (m)", ylabel="transmittance", title=f"Horizontal path at {report['inputs']['altitude_km']:g} km")
+    ax.legend(fontsize=7)
+    save(fig, "transmittance_vs_range")
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    c = cv["snr_vs_range"]
+    for name, v in c["snr"].items():
+        ax.loglog(c["range_m"], np.maximum(np.asarray(v, float), 1e-3), label=name)
+    ax.axhline(c["threshold"], color="k", ls="--", lw=1, label=f"threshold {c['threshold']:g}")
+    ax.set(xlabel="range (m)", ylabel="SNR", title="Camera SNR of the LED")
+    ax.legend(fontsize=7)
+    save(fig, "snr_vs_range")
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    c = cv["range_vs_background"]
+    for name, v in c["max_range_m"].items():
+        ax.loglog(c["luminance_cd_m2"], np.maximum(np.asarray(v, float), 1e-2), label=name)
+    ax.set(xlabel="background luminance (cd/m$^2$)", ylabel="max detection range (m)", title="Detection range")
+    ax.legend(fontsize=7)
+    save(fig, "range_vs_background")
+    return out
+
+
+def write_visibility(out_dir, report: dict, force: bool = False) -> dict:
+    """Write ``visibility.json`` and the plots into ``out_dir`` (refuses to overwrite without ``force``)."""
+    from pathlib import Path
+
+    from camchar.io.atomic import atomic_write_json, check_writable
+
+    out_dir = Path(out_dir)
+    check_writable(out_dir / "visibility.json", force)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    report = dict(report)
+    report["plots"] = _plots(report, out_dir)
+    atomic_write_json(out_dir / "visibility.json", report, force=True)
+    return report
