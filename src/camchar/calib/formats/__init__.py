@@ -68,8 +68,8 @@ def _r_imagecal(path, camera=0, image_size=None, **_):
 
 
 def _w_simple(fn):
-    def w(path, model, force=False, **kw):
-        fn(path, model, force=force, **kw)
+    def w(path, model, force=False, **_):  # format-specific options of other formats are ignored
+        fn(path, model, force=force)
         return {"path": str(path)}
 
     return w
