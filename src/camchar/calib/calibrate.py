@@ -206,7 +206,7 @@ def _summary_row(fr: FitResult) -> dict:
             "rms_per_point_px": fr.rms_per_point_px, "rms_per_coordinate_px": fr.rms_per_coordinate_px,
             "rms_angle_rad": fr.rms_angle_rad, "cv_rms_px": fr.cv_rms_px,
             "fx": float(fx), "fy": float(fy), "cx": float(cx), "cy": float(cy),
-            "fov_deg": m.field_of_view_deg(), "max_diff_px": {}}
+            "fov_deg": m.field_of_view_deg(), "max_diff_px": {}, "max_diff_observed_px": {}}
 
 
 def _recommend(fits: dict[str, FitResult]) -> dict | None:
@@ -324,9 +324,10 @@ def _compare(res: CalibrationResult) -> None:
     names = list(res.fits)
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            d = projection_diff(res.fits[a].model, res.fits[b].model)
+            d = projection_diff(res.fits[a].model, res.fits[b].model, observed=res.fits[a].data.pixels)
             res.model_diff.append({"a": a, "b": b, **d})
-            rows[a]["max_diff_px"][b] = d["max_px"]
-            rows[b]["max_diff_px"][a] = d["max_px"]
+            for x, y in ((a, b), (b, a)):
+                rows[x]["max_diff_px"][y] = d["max_px"]
+                rows[x]["max_diff_observed_px"][y] = d["max_observed_px"]
     res.comparison = list(rows.values())
     res.recommended = _recommend(res.fits)

@@ -82,30 +82,60 @@ def observability_warnings(model, poses, data, cov, corr, min_tilt_deg: float = 
     return out
 
 
-def projection_diff(a, b, step_px: int = 16, rotate: bool = True) -> dict:
+def _occupied(q, observed, image_size, cells=10):
+    w, h = image_size
+
+    def cell(p):
+        c = np.clip((p[:, 0] / w * cells).astype(int), 0, cells - 1)
+        r = np.clip((p[:, 1] / h * cells).astype(int), 0, cells - 1)
+        return r * cells + c
+
+    occ = np.zeros(cells * cells, bool)
+    occ[cell(observed)] = True
+    return occ[cell(q)]
+
+
+def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.ndarray | None = None) -> dict:
     """Largest and RMS pixel difference between two models over the whole image.
 
     Rays of ``a`` on a pixel grid are rotated by the rotation that best maps them onto the rays
     of ``b`` at the same pixels (so a pure change of camera orientation is not a difference),
-    then projected with ``b``.
+    then projected with ``b``. With ``observed`` pixels, the rotation is fitted where there were
+    observations (cells of a 10 x 10 image grid) and the difference is also reported there,
+    apart from the extrapolated rest.
 
     Returns
     -------
     dict
-        ``max_px``, ``rms_px``, ``rotation_deg``, ``valid`` (grid points where both models
-        are defined).
+        ``max_px``, ``rms_px`` (whole image), ``max_observed_px``, ``rms_observed_px``
+        (observed cells; NaN without ``observed``), ``rotation_deg``, ``valid`` (grid points
+        where both models are defined).
     """
     q = a.pixel_grid(step_px)
     ra = a.unproject(q)
     rb = b.unproject(q)
     ok = np.all(np.isfinite(ra), axis=1) & np.all(np.isfinite(rb), axis=1)
+    nan = float("nan")
     if ok.sum() < 3:
-        return {"max_px": float("nan"), "rms_px": float("nan"), "rotation_deg": float("nan"), "valid": int(ok.sum())}
-    R = kabsch_rotation(ra[ok], rb[ok]) if rotate else np.eye(3)
+        return {"max_px": nan, "rms_px": nan, "max_observed_px": nan, "rms_observed_px": nan,
+                "rotation_deg": nan, "valid": int(ok.sum())}
+    inside = _occupied(q, observed, a.image_size) if observed is not None and len(observed) else np.ones(len(q), bool)
+    fit_on = ok & inside if (ok & inside).sum() >= 3 else ok
+    R = kabsch_rotation(ra[fit_on], rb[fit_on]) if rotate else np.eye(3)
     qb = b.project(ra[ok] @ R.T)
     e = np.linalg.norm(qb - q[ok], axis=1)
-    e = e[np.isfinite(e)]
+    fin = np.isfinite(e)
+    ins = inside[ok] & fin
+    e_all, e_in = e[fin], e[ins]
     ang = float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))))
-    return {"max_px": float(e.max()) if e.size else float("nan"),
-            "rms_px": float(np.sqrt(np.mean(e**2))) if e.size else float("nan"),
-            "rotation_deg": ang, "valid": int(e.size)}
+
+    def mx(v):
+        return float(v.max()) if v.size else nan
+
+    def rms(v):
+        return float(np.sqrt(np.mean(v**2))) if v.size else nan
+
+    return {"max_px": mx(e_all), "rms_px": rms(e_all),
+            "max_observed_px": mx(e_in) if observed is not None else nan,
+            "rms_observed_px": rms(e_in) if observed is not None else nan,
+            "rotation_deg": ang, "valid": int(e_all.size)}

@@ -41,8 +41,10 @@ A :class:`CalibrationResult` holds the fits of one calibration run and writes
       },
       "comparison": [{"model": .., "n_params": .., "rms_per_point_px": .., "rms_per_coordinate_px": ..,
                       "cv_rms_px": .., "fx": .., "fy": .., "cx": .., "cy": .., "fov_deg": {..},
-                      "max_diff_px": {"other": px, ...}}],
-      "model_diff": [{"a": .., "b": .., "max_px": .., "rms_px": .., "rotation_deg": ..}],
+                      "max_diff_px": {"other": px, ...},          # whole image (incl. extrapolation)
+                      "max_diff_observed_px": {"other": px, ...}}],  # where there were observations
+      "model_diff": [{"a": .., "b": .., "max_px": .., "rms_px": .., "max_observed_px": ..,
+                      "rms_observed_px": .., "rotation_deg": .., "valid": ..}],
       "recommended": {"model": "opencv5", "reason": "..."},
       "warnings": ["..."]
     }

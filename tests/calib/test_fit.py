@@ -1,0 +1,205 @@
+"""Calibration fits recover known cameras from synthetic observations; uncertainties are honest."""
+
+import numpy as np
+import pytest
+from synthcal import BOARD, make_data
+
+from camchar.calib import OpenCVRational, PinholeBrown
+from camchar.calib.bundle import covariance, evaluate, fit_bundle
+from camchar.calib.calibrate import calibrate
+from camchar.calib.fisheye import OpenCVFisheye
+from camchar.calib.geometry import rotation_matrix, transform_jacobian
+from camchar.calib.heikkila1997 import HEIKKILA_FREE, calibrate_heikkila1997
+from camchar.calib.opencv_fits import fit_opencv
+from camchar.calib.polyfit import fit_polyangle
+
+HEIK_CAM = PinholeBrown((768, 576), fx=420.0, fy=424.0, cx=380.0, cy=291.0, k1=-0.28, k2=0.08, p1=8e-4, p2=-6e-4)
+
+
+def _within(est, truth, sd, k=4.0):
+    z = np.abs(est - truth) / sd
+    assert np.all(z < k), f"z-scores {np.round(z, 2)}"
+
+
+def test_pose_jacobian_matches_finite_differences():
+    rng = np.random.default_rng(0)
+    poses = np.c_[rng.normal(0, 1.0, (3, 3)), rng.normal(0, 1, (3, 3))]
+    view = np.repeat(np.arange(3), 4)
+    pts = rng.normal(0, 1, (12, 3))
+    _, d = transform_jacobian(poses, view, pts)
+    for j in range(6):
+        a, b = poses.copy(), poses.copy()
+        a[:, j] += 1e-6
+        b[:, j] -= 1e-6
+        fa = (rotation_matrix(a[:, :3])[view] @ pts[:, :, None])[:, :, 0] + a[view, 3:]
+        fb = (rotation_matrix(b[:, :3])[view] @ pts[:, :, None])[:, :, 0] + b[view, 3:]
+        np.testing.assert_allclose(d[:, :, j], (fa - fb) / 2e-6, atol=1e-7)
+
+
+def test_schur_and_sparse_solvers_agree():
+    data, poses = make_data(HEIK_CAM, 8, 0.2, seed=3)
+    start = HEIK_CAM.with_params(HEIK_CAM.params * [1.02, 1.02, 1, 1, 0, 0, 0, 0, 0])
+    a, pa, ia = fit_bundle(start, poses, data, free=HEIKKILA_FREE, method="schur")
+    b, pb, ib = fit_bundle(start, poses, data, free=HEIKKILA_FREE, method="sparse")
+    assert ia["cost"] == pytest.approx(ib["cost"], rel=1e-7)
+    cov, _, _ = covariance(a, pa, data, "pixel", HEIKKILA_FREE)
+    sd = np.sqrt(np.diag(cov))[:8]
+    assert np.all(np.abs(a.params[:8] - b.params[:8]) < 0.02 * sd)
+
+
+def test_heikkila_recovers_truth_within_its_uncertainty():
+    data, _ = make_data(HEIK_CAM, 20, 0.2, seed=1)
+    fit = calibrate_heikkila1997(data)
+    cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+    sd = np.sqrt(np.diag(cov))[:8]
+    _within(fit.model.params[:8], HEIK_CAM.params[:8], sd)
+    assert np.sqrt(s2) == pytest.approx(0.2, rel=0.1)  # residual at the noise floor
+    assert fit.extra["start"]["method"] == "zhang"
+    # the eight-parameter inverse is approximate: fine for moderate distortion, worse at k1 = -0.28
+    assert 0.05 < fit.extra["inverse_model"]["rms_px"] < 1.0
+    from camchar.calib.heikkila1997 import fit_inverse_model
+
+    moderate = HEIK_CAM.with_params([420, 424, 380, 291, -0.1, 0.02, 8e-4, -6e-4, 0])
+    inv = fit_inverse_model(moderate)
+    assert inv["rms_px"] < 0.02 and len(inv["a"]) == 8
+
+
+def test_heikkila_agrees_with_opencv_same_model():
+    import cv2
+
+    data, _ = make_data(HEIK_CAM, 20, 0.2, seed=2)
+    fit = calibrate_heikkila1997(data)
+    obj = [data.object_points[m].astype(np.float32) for _, m in data.views()]
+    img = [data.pixels[m].astype(np.float32) for _, m in data.views()]
+    K0 = np.array(fit.extra["start"]["K"])
+    _, K, D, _, _ = cv2.calibrateCamera(obj, img, data.image_size, K0, np.zeros(5),
+                                        flags=cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_K3)
+    ours = fit.model.params[:4]
+    theirs = np.array([K[0, 0], K[1, 1], K[0, 2], K[1, 2]])
+    np.testing.assert_allclose(ours, theirs, rtol=1e-3)  # the target: 0.1 %
+    np.testing.assert_allclose(ours, theirs, rtol=1e-5)  # in fact they reach the same minimum
+
+
+def test_dlt_start_for_a_3d_target():
+    rng = np.random.default_rng(5)
+    pts = np.c_[rng.uniform(0, 0.3, (40, 2)), rng.uniform(0, 0.1, 40)]
+    from camchar.calib.bundle import synthetic_data
+
+    cam = PinholeBrown((640, 480), fx=520.0, fy=520.0, cx=318.0, cy=242.0, k1=-0.05)
+    poses = np.array([[0.1, -0.2, 0.05, -0.15, -0.15, 0.9], [-0.2, 0.1, 0.0, -0.15, -0.1, 1.0],
+                      [0.05, 0.3, -0.1, -0.1, -0.15, 0.8]])
+    data = synthetic_data(cam, pts, poses, noise_px=0.1, seed=1)
+    assert not data.planar
+    fit = calibrate_heikkila1997(data)
+    assert fit.extra["start"]["method"] == "dlt"
+    np.testing.assert_allclose(fit.model.params[:4], cam.params[:4], rtol=5e-3)
+
+
+def test_circle_bias_correction_removes_ellipse_centroid_bias():
+    from camchar.calib.bundle import CalibData
+    from camchar.calib.heikkila1997 import circle_centre_bias
+    from camchar.targets import Board
+
+    board = Board("dots", 7, 5, 0.03, dot_diameter_m=0.02)
+    cam = PinholeBrown((768, 576), fx=600.0, fy=600.0, cx=383.5, cy=287.5, k1=-0.15)
+    data, poses = make_data(cam, 12, 0.0, seed=4, board=board, dist=(0.2, 0.3))
+    bias = circle_centre_bias(cam, poses, data, board.dot_diameter)
+    assert np.abs(bias).max() > 0.1  # large dots close up: a visible bias
+    # observed centroids = true centres + bias (+ small noise)
+    rng = np.random.default_rng(0)
+    obs = CalibData(data.image_size, data.view, data.point, data.object_points,
+                    data.pixels + bias + rng.normal(0, 0.02, data.pixels.shape), data.view_names, True)
+    naive = calibrate_heikkila1997(obs, circular=False)
+    obs.meta["board"] = board
+    corrected = calibrate_heikkila1997(obs)
+    err_naive = np.abs(naive.model.params[:4] - cam.params[:4]).max()
+    err_corr = np.abs(corrected.model.params[:4] - cam.params[:4]).max()
+    assert err_corr < 0.2 * err_naive and err_corr < 0.15
+    assert corrected.extra["circle_bias"]["max_px"] > 0.1
+
+
+def test_poly3_recovers_angles_and_beats_poly1_tenfold_on_wide_lens():
+    from camchar.synth.cameras import preset_camera
+
+    cam = preset_camera("eyecam")
+    data, poses = make_data(cam, 20, 0.2, seed=6, dist=(0.18, 0.35), spread=(0.15, 0.12))
+    h = calibrate_heikkila1997(data)
+    rms = {}
+    for order in (1, 3):
+        fit = fit_polyangle(data, order, (h.model, h.poses))
+        grid = cam.pixel_grid(16)
+        # angle between true and fitted rays over the image, after the best rotation
+        from camchar.calib.diagnostics import projection_diff
+
+        rms[order] = projection_diff(fit.model, cam)["rms_px"]
+    assert rms[3] * 10 < rms[1], rms
+    assert grid.shape[0] > 1000
+
+
+@pytest.mark.parametrize("method,truth", [
+    ("opencv5", PinholeBrown((640, 480), fx=500.0, fy=502.0, cx=322.0, cy=236.0, k1=-0.2, k2=0.08, p1=1e-3, p2=-5e-4, k3=-0.01)),
+    ("opencv8", OpenCVRational((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0, k1=0.3, k2=-0.05, k4=0.6, k5=-0.1)),
+    ("fisheye", OpenCVFisheye((1000, 750), fx=330.0, fy=331.0, cx=501.0, cy=372.0, k1=0.02, k2=-0.01, k3=0.003, k4=-0.001)),
+])
+def test_opencv_fits_recover_truth(method, truth):
+    data, poses = make_data(truth, 25, 0.2, seed=7, dist=(0.18, 0.35), spread=(0.15, 0.12))
+    h = calibrate_heikkila1997(data)
+    fit = fit_opencv(data, method, (h.model, h.poses))
+    cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+    sd = np.sqrt(np.diag(cov))
+    _within(fit.model.params[:4], truth.params[:4], sd[:4], k=5.0)
+    assert np.sqrt(s2) == pytest.approx(0.2, rel=0.15)
+    # projections agree with the truth where there were observations
+    from camchar.calib.diagnostics import projection_diff
+
+    assert projection_diff(fit.model, truth, observed=data.pixels)["rms_observed_px"] < 0.6
+
+
+def test_uncertainty_is_honest_monte_carlo():
+    # 12 trials: the focal length and principal point errors, scaled by their reported sigma,
+    # must have a spread near 1 (not several times larger or smaller).
+    z = []
+    for trial in range(12):
+        data, _ = make_data(HEIK_CAM, 10, 0.3, seed=100 + trial)
+        fit = calibrate_heikkila1997(data)
+        cov, _, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+        z.append((fit.model.params[:4] - HEIK_CAM.params[:4]) / np.sqrt(np.diag(cov))[:4])
+    z = np.array(z)
+    rms_z = np.sqrt(np.mean(z**2))
+    assert 0.6 < rms_z < 1.5, rms_z
+    assert np.mean(np.abs(z) < 3) > 0.95
+
+
+def test_calibrate_reports_outliers_and_warnings():
+    data, _ = make_data(HEIK_CAM, 10, 0.2, seed=9)
+    data.pixels[5] += [8.0, -6.0]  # one gross mis-detection
+    res = calibrate(data, ["heikkila", "poly3"], cross_validate=False)
+    h = res.fits["heikkila"]
+    assert len(h.outliers) == 1 and h.outliers[0]["point"] == int(data.point[5])
+    assert "robust sigma" in h.outliers[0]["reason"]
+    assert h.rms_per_coordinate_px == pytest.approx(0.2, rel=0.15)
+    assert h.rms_per_point_px == pytest.approx(np.sqrt(2) * h.rms_per_coordinate_px)
+    d = res.to_dict()
+    assert d["data"]["n_outliers"] == 1 and d["models"]["poly3"]["rms_angle_rad"] > 0
+
+
+def test_fronto_parallel_boards_warn_about_focal_distance_tradeoff():
+    data, _ = make_data(HEIK_CAM, 8, 0.2, seed=11, tilt=0.03)
+    res = calibrate(data, ["heikkila"], cross_validate=False)
+    w = " ".join(res.fits["heikkila"].warnings)
+    assert "fronto-parallel" in w
+
+
+def test_cross_validation_and_model_diff():
+    data, _ = make_data(HEIK_CAM, 10, 0.2, seed=12)
+    res = calibrate(data, ["heikkila", "poly1", "opencv5"])
+    h = res.fits["heikkila"]
+    assert h.cv_folds == 5 and h.cv_rms_px == pytest.approx(h.rms_per_point_px, rel=0.3)
+    # poly1 cannot hold this distortion: it differs from heikkila by pixels, opencv5 does not
+    rows = {r["model"]: r for r in res.comparison}
+    obs = rows["heikkila"]["max_diff_observed_px"]
+    assert obs["poly1"] > 2.0 and obs["opencv5"] < 0.5 and obs["poly1"] > 10 * obs["opencv5"]
+    # outside the observed area opencv5's k3 extrapolates: the whole-image figure shows it
+    assert rows["heikkila"]["max_diff_px"]["opencv5"] > obs["opencv5"]
+    assert res.fits["poly1"].cv_rms_px > 3 * h.cv_rms_px
+    assert res.recommended["model"] in ("heikkila", "opencv5")
