@@ -145,7 +145,8 @@ def _colour(out: Path, quick: bool, seed: int, notes: list) -> None:
 
 
 def _visibility(out: Path, quick: bool, seed: int, notes: list) -> None:
-    (choose_led, write_visibility) = _need("camchar.atmosphere.visibility", "choose_led", "write_visibility")
+    (visibility_report, write_visibility) = _need("camchar.atmosphere.visibility", "visibility_report",
+                                                  "write_visibility")
     (get_camera, get_background, camera_from_calibration) = _need(
         "camchar.atmosphere.observer", "get_camera", "get_background", "camera_from_calibration")
     cam = get_camera("eyecam")
@@ -153,9 +154,8 @@ def _visibility(out: Path, quick: bool, seed: int, notes: list) -> None:
     if model.is_file():  # this camera's angle per pixel, from the demo's own calibration
         cam = camera_from_calibration(cam, model)
     bg = get_background(MISSION["background"])
-    table, rec = choose_led(MISSION["altitude_km"], MISSION["range_m"], cam, bg)
-    write_visibility(out, table=table, recommendation=rec, altitude_km=MISSION["altitude_km"],
-                     range_m=MISSION["range_m"], camera=cam, background=bg)
+    report = visibility_report(MISSION["altitude_km"], MISSION["range_m"], cam, bg)
+    write_visibility(out, report, force=True)
 
 
 #: Demo steps in order: output sub-folder -> function(out_dir, quick, seed, notes).

@@ -660,7 +660,14 @@ def section_visibility(doc, res: Results) -> None:
         doc.paragraph(str(s), weight="bold")
     for w in _warnings_of(res.visibility):
         doc.paragraph(f"Warning: {w}", color="darkred")
-    _generic(doc, res.visibility, skip=("schema", "created", "warnings", "recommendation"))
+    table = res.visibility.get("table")
+    cols = ["rank", "led", "colour", "peak_nm", "required_luminous_cd", "required_electrical_W", "margin",
+            "max_range_m", "limiting", "feasible"]
+    if isinstance(table, list) and table and isinstance(table[0], dict):
+        doc.table(cols, [[fmt_num(r.get(c)) if _isnum(r.get(c)) else str(r.get(c, "—")) for c in cols] for r in table],
+                  caption="LED ranking for the mission (visibility.json 'table'; margin at the datasheet intensity, "
+                          ">= 1 means detected).", align=["right", "left", "left"] + ["right"] * 6 + ["left"])
+    _generic(doc, res.visibility, skip=("schema", "created", "warnings", "recommendation", "table", "curves", "plots"))
 
 
 #: Report sections in order: name -> function(doc, results).
