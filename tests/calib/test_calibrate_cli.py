@@ -1,0 +1,123 @@
+"""``camchar calibrate`` through the CLI runner: CSV and detections inputs, outputs, bad input."""
+
+import json
+
+import numpy as np
+import pytest
+from synthcal import BOARD, make_data
+from typer.testing import CliRunner
+
+from camchar.calib import PinholeBrown
+from camchar.cli import app
+from camchar.detect import Detection, DetectionSet, save_detections
+
+CAM = PinholeBrown((640, 480), fx=480.0, fy=482.0, cx=321.0, cy=238.0, k1=-0.2, k2=0.05)
+runner = CliRunner()
+
+
+def _csv(path, data, image_size=True, nan_line=None):
+    lines = ["# image_size: 640 480"] if image_size else []
+    lines.append("view,point,x_m,y_m,z_m,col,row")
+    for v, p, o, q in zip(data.view, data.point, data.object_points, data.pixels):
+        lines.append(f"v{v},{p},{o[0]},{o[1]},{o[2]},{q[0]},{q[1]}")
+    if nan_line is not None:
+        parts = lines[nan_line - 1].split(",")
+        parts[5] = "nan"
+        lines[nan_line - 1] = ",".join(parts)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _detections(path, data, board=BOARD, sizes=None):
+    views = []
+    for v, m in data.views():
+        size = data.image_size if sizes is None else sizes[v]
+        views.append(Detection(f"img{v:02d}.png", "found", image_size=size, ids=data.point[m],
+                               pixels=data.pixels[m], object_points=data.object_points[m]))
+    views.append(Detection("blurry.png", "not-found", reason="no board found"))
+    save_detections(path, DetectionSet(board, views))
+    return path
+
+
+@pytest.fixture(scope="module")
+def data():
+    return make_data(CAM, 8, 0.2, seed=21)[0]
+
+
+def test_cli_on_csv_writes_calibration_and_model_files(tmp_path, data):
+    src = _csv(tmp_path / "pts.csv", data)
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila,poly3", "--no-cv"])
+    assert r.exit_code == 0, r.output
+    d = json.loads((out / "calibration.json").read_text())
+    assert d["schema"] == "camchar.calibration/1" and d["image_size"] == [640, 480]
+    assert set(d["models"]) == {"heikkila", "poly3"}
+    h = d["models"]["heikkila"]
+    for key in ("model", "param_names", "params", "param_std", "correlation", "rms_per_coordinate_px",
+                "rms_per_point_px", "per_view_rms_px", "residuals", "outliers", "warnings", "fov_deg",
+                "files", "fit_time_s", "extra"):
+        assert key in h, key
+    assert h["param_std"][h["param_names"].index("k3")] is None  # held fixed
+    assert abs(h["params"][0] - 480.0) < 5 * h["param_std"][0]
+    assert h["rms_per_coordinate_px"] == pytest.approx(0.2, rel=0.2)
+    assert d["models"]["poly3"]["rms_angle_rad"] > 0
+    assert d["recommended"]["model"] in d["models"]
+    for name, m in d["models"].items():
+        for fn in m["files"].values():
+            assert (out / fn).is_file()
+    assert (out / "poly3.imagecal.txt").is_file()
+    # no overwrite without --force, then --force works
+    r2 = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila", "--no-cv"])
+    assert r2.exit_code == 2 and "--force" in r2.output
+    r3 = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila", "--no-cv", "--force"])
+    assert r3.exit_code == 0, r3.output
+
+
+def test_cli_on_detections_json_reports_rejected_view(tmp_path, data):
+    src = _detections(tmp_path / "det.json", data)
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila,opencv5",
+                            "--no-cv", "--json", "--cols", "9", "--rows", "6", "--spacing", "0.026"])
+    assert r.exit_code == 1, r.output  # partial: one view had no board
+    s = json.loads(r.stdout)
+    assert s["data"]["rejected"] == [{"image": "blurry.png", "reason": "no board found"}]
+    d = json.loads((out / "calibration.json").read_text())
+    assert d["board"]["cols"] == 9 and d["data"]["n_views_total"] == 9 and d["data"]["n_views_used"] == 8
+    assert (out / "detections.json").is_file()
+    rows = {r["model"]: r for r in d["comparison"]}
+    assert rows["opencv5"]["fx"] == pytest.approx(rows["heikkila"]["fx"], rel=0.01)
+
+
+def _fails(args, tmp_path, *words):
+    out = tmp_path / "never"
+    r = runner.invoke(app, ["calibrate", *args, "--out", str(out), "--no-cv"])
+    assert r.exit_code == 2, r.output
+    for w in words:
+        assert w in r.output, r.output
+    assert not out.exists()  # nothing written
+
+
+def test_bad_inputs_exit_2_and_write_nothing(tmp_path, data):
+    _fails([str(_csv(tmp_path / "nan.csv", data, nan_line=7))], tmp_path, "nan.csv:7:", "finite")
+    _fails([str(_csv(tmp_path / "nosize.csv", data, image_size=False))], tmp_path, "image size")
+    few = data.subset_views(np.array([0, 1]))
+    _fails([str(_csv(tmp_path / "few.csv", few))], tmp_path, "at least 3")
+    det = _detections(tmp_path / "d.json", data)
+    _fails([str(det), "--cols", "7", "--rows", "6", "--spacing", "0.026"], tmp_path, "9x6", "7x6")
+    sizes = [(640, 480)] * 7 + [(480, 640)]
+    mixed = _detections(tmp_path / "mixed.json", data, sizes=sizes)
+    _fails([str(mixed)], tmp_path, "different image sizes", "480x640")
+    _fails([str(tmp_path / "nope.csv")], tmp_path, "nope.csv")
+    (tmp_path / "bad.csv").write_text("view,point,x_m,y_m,z_m,col,row\na,0,0,0,0,1,oops\n")
+    _fails([str(tmp_path / "bad.csv"), "--image-size", "640x480"], tmp_path, "bad.csv:2:", "not a number")
+    _fails([str(_csv(tmp_path / "m.csv", data)), "--models", "heikkila,nosuch"], tmp_path, "nosuch")
+
+
+def test_degenerate_geometry_is_reported(tmp_path):
+    # the same view eight times: duplicates are dropped, leaving one view
+    d, _ = make_data(CAM, 1, 0.0, seed=1)
+    from camchar.calib.bundle import CalibData
+
+    rep = CalibData(d.image_size, np.repeat(np.arange(4), d.n_points), np.tile(d.point, 4),
+                    np.tile(d.object_points, (4, 1)), np.tile(d.pixels, (4, 1)), [f"v{i}" for i in range(4)])
+    _fails([str(_csv(tmp_path / "dup.csv", rep))], tmp_path, "duplicate of v0")
