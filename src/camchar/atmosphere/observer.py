@@ -362,9 +362,9 @@ def _limiting(saturated, clipped, tband, B, D, r, m_snr, m_clutter) -> str:
     if tband < np.exp(-1.0):
         return "extinction"
     if m_clutter < m_snr:
-        return "background (clutter)"
+        return "clutter"
     if B > r * r + D:
-        return "background (shot noise)"
+        return "background"
     return "sensor noise"
 
 

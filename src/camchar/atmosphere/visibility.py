@@ -39,7 +39,7 @@ Examples
 >>> from camchar.atmosphere.observer import get_camera, get_background
 >>> d = detect(get_led("L-53SRC-DW"), 5.0, 0.0, get_camera("eyecam"), get_background("indoor"))
 >>> d.detected, d.signal_clipped, d.limiting
-(True, True, 'background (shot noise)')
+(True, True, 'background')
 """
 
 from __future__ import annotations
