@@ -25,7 +25,7 @@ def _fwhm(w, s):
 def test_colour_ohno_width_argument_is_not_the_fwhm():
     import colour
 
-    shape = colour.SpectralShape(500, 700, 0.05)
+    shape = colour.SpectralShape(500, 700, 0.1)
     sd = colour.sd_single_led(600, shape=shape, method="Ohno 2005", half_spectral_width=20.0)
     fwhm = _fwhm(sd.wavelengths, sd.values)
     assert fwhm == pytest.approx(0.92182 * 20.0, rel=1e-3)

@@ -108,7 +108,9 @@ class CameraSpec:
     def pixel_solid_angle_sr(self) -> float:
         return float(self.ifov_rad[0] * self.ifov_rad[1])
 
-    def qe_curve(self, wavelengths_nm=WAVELENGTHS_NM) -> np.ndarray:
+    def qe_curve(self, wavelengths_nm=None) -> np.ndarray:
+        if wavelengths_nm is None:
+            return _qe_on_grid(self.qe)
         q = np.asarray(self.qe, dtype=float)
         return np.interp(np.asarray(wavelengths_nm, float), q[:, 0], q[:, 1], left=0.0, right=0.0)
 
@@ -116,6 +118,12 @@ class CameraSpec:
         d = asdict(self)
         d.update(aperture_area_m2=self.aperture_area_m2, pixel_solid_angle_sr=self.pixel_solid_angle_sr)
         return d
+
+
+@lru_cache(maxsize=32)
+def _qe_on_grid(qe) -> np.ndarray:
+    q = np.asarray(qe, dtype=float)
+    return np.interp(WAVELENGTHS_NM, q[:, 0], q[:, 1], left=0.0, right=0.0)
 
 
 def _camera_from_entry(name, e, where=None) -> CameraSpec:

@@ -86,11 +86,16 @@ def spectral_transmittance(altitude_km, range_m, visibility_km=None, method="elt
     return np.exp(-_beta_km(float(altitude_km), visibility_km, method) * r / 1000.0)
 
 
+@lru_cache(maxsize=64)
+def _led_spectrum(led: LedSpec) -> np.ndarray:
+    return led.spectrum()
+
+
 def detect(led: LedSpec, range_m, altitude_km, camera: CameraSpec, background: Background, visibility_km=None,
            off_axis_deg=0.0, intensity_scale=1.0, snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST,
            exposure_s=None, method="elterman1968"):
     """Camera detection of one LED (see :func:`camchar.atmosphere.observer.camera_detection`)."""
-    spec = led.spectrum() * float(relative_intensity(off_axis_deg, led.half_angle_deg)) * float(intensity_scale)
+    spec = _led_spectrum(led) * float(relative_intensity(off_axis_deg, led.half_angle_deg)) * float(intensity_scale)
     T = spectral_transmittance(altitude_km, range_m, visibility_km, method)
     return camera_detection(spec, range_m, T, camera, background, snr_threshold, clutter_contrast, exposure_s)
 
@@ -113,7 +118,7 @@ def max_detection_range(led, altitude_km, camera, background, r_min=0.1, r_max=1
     if ok(r_max):
         return float(r_max)
     lo, hi = np.log(r_min), np.log(r_max)
-    for _ in range(40):
+    for _ in range(30):  # 13.8 / 2^30: range to 1e-8 relative
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if ok(np.exp(mid)) else (lo, mid)
     return float(np.exp(lo))
