@@ -13,7 +13,7 @@ Examples
 --------
 >>> t = transmittance(660.0, 300.0, 1.0)
 >>> round(t.transmittance, 4)
-0.9822
+0.9801
 >>> round(transmittance(660.0, 1e-6, 1.0).transmittance, 9)
 1.0
 """

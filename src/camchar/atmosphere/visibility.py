@@ -13,7 +13,7 @@ transmittance from :func:`camchar.atmosphere.extinction` per nm, the camera mode
                  "snr_threshold", "clutter_contrast", "method"},
       "table": [ {"rank", "led", "colour", "peak_nm", "required_radiant_W_sr",
                   "required_luminous_cd", "required_electrical_W", "datasheet_radiant_W_sr",
-                  "datasheet_luminous_cd", "margin" (at the datasheet intensity; >= 1 detected),
+                  "datasheet_luminous_cd", "margin" (datasheet / required intensity; >= 1 detected),
                   "max_range_m" (datasheet intensity), "limiting", "transmittance", "feasible"} ...],
       "recommendation": "one sentence",
       "curves": {
@@ -173,10 +173,11 @@ def required_intensity(led: LedSpec, range_m, altitude_km, camera, background, v
     rng = max_detection_range(led, altitude_km, camera, background, visibility_km=visibility_km,
                               snr_threshold=snr_threshold, clutter_contrast=clutter_contrast,
                               method=method) if with_range else float("nan")
+    margin = led.radiant_intensity_W_sr / i_req_out if feasible and i_req_out > 0 else 0.0
     return Requirement(
         led.name, led.colour, led.peak_nm, i_req_out, i_req_out * led.efficacy_lm_W,
         float(led.power_for_radiant_intensity_W(i_req_out)), led.radiant_intensity_W_sr, led.luminous_intensity_cd,
-        d1.margin, rng, limiting, d1.band_transmittance, bool(feasible))
+        float(margin), rng, limiting, d1.band_transmittance, bool(feasible))
 
 
 def choose_led(altitude_km, range_m, camera, background, visibility_km=None, leds=None,
@@ -204,7 +205,8 @@ def choose_led(altitude_km, range_m, camera, background, visibility_km=None, led
                f"{camera.name} camera: the background fills the pixel ({best.limiting}); use a smaller aperture, "
                "a narrow-band filter at the LED wavelength, or a camera with a shorter minimum exposure.")
     else:
-        own = "already enough" if best.margin >= 1 else f"{best.required_electrical_W:.3g} W electrical needed"
+        own = ("already enough" if best.margin >= 1
+               else f"about {int(np.ceil(1 / best.margin))} units or {best.required_electrical_W:.3g} W electrical needed")
         rec = (f"Use {best.led} ({best.colour}, {best.peak_nm:g} nm): it needs {best.required_luminous_cd:.3g} cd "
                f"({best.required_radiant_W_sr * 1e3:.3g} mW/sr, {best.required_electrical_W:.3g} W) on axis at "
                f"{range_m:g} m, {altitude_km:g} km; one datasheet unit gives margin {best.margin:.2g} ({own}); "

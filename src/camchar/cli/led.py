@@ -70,7 +70,7 @@ def choose_cmd(
 
     tab = Table(title=f"{cam.name}, {altitude_km:g} km, {range_m:g} m, background {bg.name} "
                       f"{bg.luminance_cd_m2:g} cd/m^2")
-    for col in ("#", "LED", "nm", "need mW/sr", "need cd", "need W", "margin", "max range m", "limit"):
+    for col in ("#", "LED", "nm", "need mW/sr", "need cd", "need W", "margin x", "max range m", "limit"):
         tab.add_column(col, justify="right" if col not in ("LED", "limit") else "left")
     for r in table:
         tab.add_row(str(r["rank"]), r["led"], f"{r['peak_nm']:g}", f"{r['required_radiant_W_sr'] * 1e3:.3g}",
