@@ -22,6 +22,8 @@ def pose(
     avi1: Optional[List[Path]] = typer.Option(None, "--avi1", help="AVI1 position-calibration file (one per image; repeat)."),
     markers: Optional[Path] = typer.Option(None, "--markers", help="Marker geometry CSV: label,x_m,y_m,z_m (target NED axes)."),
     pixels: Optional[Path] = typer.Option(None, "--pixels", help="Pixel CSV: image,label,col,row (one row per image and marker)."),
+    images: Optional[Path] = typer.Option(None, "--images", help="Folder of images: find the LEDs automatically (needs --markers)."),
+    labelling: str = typer.Option("solve", "--labelling", help="With --images: 'solve' (fit every assignment) or 'clockwise' (the study's A-D from 12 o'clock)."),
     truth: Optional[Path] = typer.Option(None, "--truth", help="Measured positions CSV: image,x_m,y_m,z_m (starts and comparison)."),
     sigma: float = typer.Option(0.004, "--sigma", help="Angular measurement uncertainty (rad); the study used 0.004."),
     camera: int = typer.Option(0, "--camera", help="Camera index in a multi-camera imagecal file."),
@@ -33,7 +35,8 @@ def pose(
     """Fit camera X, Y, Z (target NED axes) and yaw, pitch, roll to marker pixels (Mfitvid in one step).
 
     Examples: camchar pose -c cam.imagecal.txt --avi1 pos0000.txt --avi1 pos0001.txt;
-    camchar pose -c cam.imagecal.txt --markers leds.csv --pixels px.csv --truth truth.csv --out fits
+    camchar pose -c cam.imagecal.txt --markers leds.csv --pixels px.csv --truth truth.csv --out fits;
+    camchar pose -c cam.imagecal.txt --markers leds.csv --images stills/
     """
     from camchar.calib.formats import read_model
     from camchar.calib.formats.avi1 import read_avi1
@@ -42,8 +45,10 @@ def pose(
     from camchar.pose.fit import PARAM_NAMES, fit_pose
     from camchar.pose.observations import check_in_image, load_markers, load_pixels, load_truth, observation_from_avi1
 
-    if not avi1 and not (markers and pixels):
-        raise InputError("give --avi1 FILE(s), or --markers and --pixels")
+    if not avi1 and not (markers and pixels) and not (markers and images):
+        raise InputError("give --avi1 FILE(s), or --markers with --pixels or --images")
+    if images and not markers:
+        raise InputError("--images needs --markers (the marker geometry)")
     if pixels and not markers:
         raise InputError("--pixels needs --markers (the marker geometry)")
     model = read_model(calibration, camera=camera)
@@ -56,13 +61,31 @@ def pose(
         obs[o.image] = o
     if pixels:
         obs.update(load_pixels(pixels, geometry))
+    found = {}
+    if images:
+        from camchar.pose.labelling import IMAGE_SUFFIXES, observation_from_image
+
+        if not images.is_dir():
+            raise InputError("not a folder", images)
+        files_ = sorted(p for p in images.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        if not files_:
+            raise InputError("no images (png, jpg, bmp, tif) in this folder", images)
+        bad_images = []
+        for p in progress(files_, total=len(files_), description="LEDs"):
+            try:
+                o, inf = observation_from_image(p, model, geometry, labelling, sigma)
+            except InputError as e:
+                bad_images.append((p.stem, str(e)))
+                continue
+            obs[o.image] = o
+            found[o.image] = inf
     for o in obs.values():
         check_in_image(model, o)
     tru = load_truth(truth) if truth else {}
     if out is not None:
         for name in ("poses.csv", "poses.json"):
             check_writable(out / name, force)
-    results, failed = {}, []
+    results, failed = {}, list(bad_images) if images else []
     for name, o in progress(list(obs.items()), total=len(obs), description="pose"):
         try:
             results[name] = fit_pose(model, o.xyz, o.pixels, sigma_rad=sigma, start_xyz=tru.get(name),
@@ -80,6 +103,7 @@ def pose(
         "calibration": str(calibration), "model": model.name, "sigma_rad": sigma,
         "results": {k: dict(r.to_dict(), **({"sensitivity": sens[k]} if k in sens else {})) for k, r in results.items()},
         "table": rows, "failed": [{"image": n, "error": e} for n, e in failed],
+        "led_finding": {k: {kk: vv for kk, vv in v.items()} for k, v in found.items()},
     }
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -92,6 +116,9 @@ def pose(
         print_json(payload)
     elif not state.quiet:
         _summary(rows, results, sens, failed, bool(tru))
+        for k, inf in found.items():
+            if "ambiguous" in inf:
+                info(f"[yellow]warning:[/] {k}: LED labelling {inf['ambiguous']}")
         if out is not None:
             info(f"wrote {out / 'poses.csv'}, {out / 'poses.json'} and {len(results)} Mfitvid matrix file(s)")
     if failed:

@@ -1,0 +1,132 @@
+"""Automatic marker finding and labelling: LED blobs in an image -> labelled marker pixels.
+
+The LEDs are found by :func:`camchar.colour.blobs.find_leds` (brightness and shape: the Eyecams
+record a red LED as nearly white, seed-notes section 7). Blobs are then given marker labels
+in one of two ways (:data:`LABELLING_METHODS`):
+
+* ``"clockwise"`` - the study's convention: labels in geometry order go clockwise from
+  12 o'clock as seen in the image (A top of fin, B starboard wing tip, C bottom of fin,
+  D port wing tip for the Piper Cub seen from behind);
+* ``"solve"`` - every assignment of markers to the brightest blobs is fitted
+  (:func:`camchar.pose.fit_pose`) and the one with the smallest chi-square kept; an assignment
+  that fits about as well is reported.
+
+References
+----------
+- 2008 Cranfield MSc study, Experiment 3 (camchar ``seed-notes.md`` sections 6 and 7).
+
+Examples
+--------
+>>> import numpy as np
+>>> px = np.array([[498.0, 230.0], [416.0, 210.0], [332.0, 238.0], [416.0, 236.0]])
+>>> label_clockwise(px, ["A", "B", "C", "D"])[0]
+['B', 'A', 'D', 'C']
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+
+from camchar.calib.model import CameraModel
+from camchar.errors import InputError
+from camchar.pose.observations import Geometry, Observation
+
+__all__ = ["label_clockwise", "label_by_fit", "LABELLING_METHODS", "observation_from_image", "IMAGE_SUFFIXES"]
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+
+
+def label_clockwise(pixels: np.ndarray, labels: list[str]) -> tuple[list[str], np.ndarray]:
+    """Labels for ``pixels`` (K, 2), K == len(labels), clockwise from 12 o'clock in the image."""
+    px = np.asarray(pixels, dtype=float)
+    if px.shape[0] != len(labels):
+        raise InputError(f"clockwise labelling needs exactly {len(labels)} blobs, found {px.shape[0]}")
+    c = px.mean(axis=0)
+    ang = np.arctan2(px[:, 0] - c[0], -(px[:, 1] - c[1]))  # 0 at 12 o'clock, growing clockwise
+    first = int(np.argmin(np.abs(ang)))  # the blob nearest 12 o'clock, on either side
+    order = np.argsort(np.mod(ang - ang[first], 2 * np.pi))
+    out = [""] * len(labels)
+    for rank, k in enumerate(order):
+        out[k] = labels[rank]
+    return out, px
+
+
+def label_by_fit(model: CameraModel, geometry: Geometry, pixels: np.ndarray, sigma_rad: float = 0.004,
+                 max_blobs: int | None = None) -> tuple[list[str], np.ndarray, dict]:
+    """Assign geometry labels to blob pixels by fitting every assignment; returns labels, pixels, info."""
+    from camchar.pose.fit import fit_pose, pose_starts
+
+    labels = list(geometry.xyz)
+    xyz = np.array([geometry.xyz[k] for k in labels])
+    px = np.asarray(pixels, dtype=float)
+    m = len(labels)
+    if px.shape[0] < min(m, 3):
+        raise InputError(f"found {px.shape[0]} LED blob(s); need at least {min(m, 3)}")
+    k = min(px.shape[0], max_blobs or m)
+    px = px[:k]
+    n_use = min(m, k)
+    fits = []
+    for chosen in itertools.combinations(range(m), n_use):
+        for perm in itertools.permutations(range(k), n_use):
+            mk, pk = xyz[list(chosen)], px[list(perm)]
+            quick = [st for st in pose_starts(model, mk, pk) if st[0].startswith("pnp") or st[0] == "behind"]
+            try:
+                r = fit_pose(model, mk, pk, sigma_rad=sigma_rad, starts=quick)
+            except InputError:
+                continue
+            fits.append((r.chi2, abs(r.value("roll")), chosen, perm))
+    if not fits:
+        raise InputError("no assignment of markers to blobs gives a pose")
+    fits.sort(key=lambda t: t[0])
+    # A nearly symmetric layout (the Piper Cub's) also fits with labels rotated by 180 degrees
+    # and the camera rolled over: among assignments that fit as well, prefer an upright camera.
+    close = [f for f in fits if f[0] - fits[0][0] < 1.0]
+    chi2, roll, chosen, perm = min(close, key=lambda f: (f[1] > np.pi / 2, f[0]))
+    info = {"chi2": chi2, "n_assignments": len(fits)}
+    if len(close) > 1:
+        others = [f for f in close if f[2:] != (chosen, perm)]
+        info["ambiguous"] = (
+            f"{len(others)} other assignment(s) fit about as well (chi2 {others[0][0]:.3g} vs {chi2:.3g}); "
+            "kept the one with the camera upright (|roll| < 90 deg)"
+        )
+    return [labels[i] for i in chosen], px[list(perm)], info
+
+
+LABELLING_METHODS = {"clockwise": "label_clockwise", "solve": "label_by_fit"}
+
+
+def observation_from_image(path, model: CameraModel, geometry: Geometry, method: str = "solve",
+                           sigma_rad: float = 0.004) -> tuple[Observation, dict]:
+    """Find the LEDs in one image and label them (see module docstring)."""
+    import cv2
+
+    from camchar.colour.blobs import find_leds
+
+    if method not in LABELLING_METHODS:
+        raise InputError(f"unknown labelling {method!r}; choose one of {', '.join(LABELLING_METHODS)}")
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise InputError("cannot read image", path)
+    img = img[:, :, ::-1]  # OpenCV reads BGR
+    h, w = img.shape[:2]
+    if (w, h) != tuple(model.image_size):
+        raise InputError(f"image is {w} x {h}, the calibration is for {model.image_size[0]} x {model.image_size[1]}", path)
+    blobs = sorted(find_leds(img), key=lambda b: -(b.peak * b.area_px))
+    px = np.array([[b.col, b.row] for b in blobs], dtype=float).reshape(-1, 2)
+    labels_all = list(geometry.xyz)
+    try:
+        if method == "clockwise":
+            if px.shape[0] < len(labels_all):
+                raise InputError(f"found {px.shape[0]} LED blob(s), the geometry has {len(labels_all)}")
+            labels, px = label_clockwise(px[: len(labels_all)], labels_all)
+            info = {}
+        else:
+            labels, px, info = label_by_fit(model, geometry, px, sigma_rad)
+    except InputError as e:
+        raise InputError(e.message, path) from None
+    info["n_blobs"] = len(blobs)
+    obs = Observation(Path(path).stem, labels, np.array([geometry.xyz[k] for k in labels]), px, str(path), [])
+    return obs, info
