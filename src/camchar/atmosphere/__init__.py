@@ -16,6 +16,9 @@ study's printed table corrected), :mod:`~camchar.atmosphere.led` (LED sources),
 :mod:`~camchar.atmosphere.observer` (human and camera observers),
 :mod:`~camchar.atmosphere.visibility` (range, required power, LED choice, visibility.json).
 
+``camchar led choose --out DIR`` writes ``DIR/visibility.json`` (schema
+``"camchar.visibility/1"``, documented in :mod:`camchar.atmosphere.visibility`) and PNG/PDF plots.
+
 References
 ----------
 - Elterman, L. (1968). UV, Visible, and IR Attenuation for Altitudes to 50 km. AFCRL-68-0153.

@@ -100,7 +100,7 @@ def led_spectrum(peak_nm: float, fwhm_nm: float, wavelengths_nm=WAVELENGTHS_NM) 
     import colour
 
     w = np.asarray(wavelengths_nm, dtype=float)
-    shape = colour.SpectralShape(float(w[0]), float(w[-1]), float(w[1] - w[0]))
+    shape = colour.SpectralShape(float(w[0]), float(w[-1]), float(np.round(w[1] - w[0], 9)))
     sd = colour.sd_single_led(float(peak_nm), shape=shape, method="Ohno 2005",
                               half_spectral_width=ohno_width_for_fwhm(fwhm_nm))
     return np.interp(w, sd.wavelengths, sd.values)
