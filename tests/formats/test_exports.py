@@ -122,3 +122,40 @@ def test_fisheye_exports(tmp_path):
     assert read_model(q) == cam
     with pytest.raises(InputError, match="mrcal"):
         write_model(tmp_path / "f.cameramodel", cam, "mrcal")
+
+
+def _mrcal_model():
+    try:
+        return importlib.import_module("camchar.calib.mrcal_model").MrcalModel
+    except (ModuleNotFoundError, AttributeError):
+        pytest.skip("camchar.calib.mrcal_model (MrcalModel) not available yet")
+
+
+def test_mrcal_models_native_and_as_opencv(tmp_path):
+    mrcal = pytest.importorskip("mrcal")
+    MrcalModel = _mrcal_model()
+    lm = "LENSMODEL_SPLINED_STEREOGRAPHIC_order=3_Nx=8_Ny=6_fov_x_deg=100"
+    n = mrcal.lensmodel_num_params(lm)
+    rng = np.random.default_rng(5)
+    spl = MrcalModel((768, 576), lm, np.r_[[300.0, 300.0, 383.5, 287.5], rng.normal(0, 0.01, n - 4)])
+    assert FORMATS_FOR_MODEL(spl) == ["imagecal", "mrcal", "json"]
+    p = tmp_path / "spl.cameramodel"
+    write_model(p, spl, "mrcal")
+    back = read_model(p)
+    assert back.name == "mrcal" and back.to_dict()["lensmodel"] == lm
+    np.testing.assert_allclose(back.params, spl.params, rtol=1e-9)  # mrcal writes 10 significant digits
+    pts = _points(seed=4)
+    m = mrcal.cameramodel(str(p))
+    np.testing.assert_allclose(mrcal.project(pts, *m.intrinsics()), spl.project(pts), atol=1e-6)
+    info = write_model(tmp_path / "spl.imagecal.txt", spl, "imagecal", order=3)
+    assert info["approximation"][0]["source_model"] == "mrcal"
+    # an mrcal OPENCV8 model is also an OpenCV rational model
+    o8 = MrcalModel((1280, 960), "LENSMODEL_OPENCV8", RATIONAL.params)
+    assert FORMATS_FOR_MODEL(o8) == ["imagecal", "opencv", "mrcal", "ros", "json"]
+    y = tmp_path / "o8.opencv.yaml"
+    write_model(y, o8, "opencv")
+    K, D, size, model = _read_opencv(y)
+    ref, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), K, D)
+    np.testing.assert_allclose(ref.reshape(-1, 2), o8.project(pts), atol=1e-6)
+    write_model(tmp_path / "o8.cameramodel", o8, "mrcal")
+    assert read_model(tmp_path / "o8.cameramodel") == RATIONAL

@@ -16,6 +16,8 @@ Mapping: ``pinhole-brown`` <-> ``LENSMODEL_OPENCV5``, ``opencv-rational`` <->
 coefficients in OpenCV's order), ``mrcal`` models natively. mrcal has no equivalent of OpenCV's
 fisheye (equidistant + k1..k4) model, so ``opencv-fisheye`` cannot be written; neither can the
 polynomial angle model. Other mrcal lens models are read as camchar ``mrcal`` models.
+mrcal writes the intrinsics with about 10 significant digits, so a round trip is exact to
+~1e-10 relative (projections to ~1e-8 px), not bit for bit.
 
 References
 ----------
