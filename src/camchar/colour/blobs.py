@@ -226,7 +226,7 @@ def _contour_centroid(win: np.ndarray, level: float):
 
 
 def find_leds(image: np.ndarray, min_area_px: int = 3, max_area_px: int = 5000, level: float = 0.5,
-              max_eccentricity: float = 0.97) -> list[Blob]:
+              max_eccentricity: float = 0.97, min_contrast: float = 0.12) -> list[Blob]:
     """Bright compact blobs: brightness above ``median + level * (max - median)``.
 
     Parameters
@@ -236,6 +236,9 @@ def find_leds(image: np.ndarray, min_area_px: int = 3, max_area_px: int = 5000, 
         Size filter.
     level : float
         Where between background (median) and the brightest pixel the threshold lies.
+    min_contrast : float
+        No LED unless the brightest pixel exceeds the median by this much (brightness scaled
+        to [0, 1]); a textured wall alone reaches about 0.07.
 
     Returns
     -------
@@ -243,7 +246,7 @@ def find_leds(image: np.ndarray, min_area_px: int = 3, max_area_px: int = 5000, 
     """
     bright = scaled_rgb(image).mean(axis=2)
     med, mx = float(np.median(bright)), float(bright.max())
-    if mx - med < 0.05:  # nothing stands out from the background
+    if mx - med < min_contrast:  # nothing stands out from the background
         return []
     return measure_blobs(image, bright > med + level * (mx - med), min_area_px, max_area_px, max_eccentricity)
 

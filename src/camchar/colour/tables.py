@@ -241,7 +241,7 @@ def _cells(r: Row, nd=None) -> list[str]:
 
 
 def table_csv(rows: list[Row], header_comments: list[str] = ()) -> str:
-    """The rows as ``--from-table`` CSV text (full precision), with ``#`` comment lines first."""
+    """The rows as ``--from-table`` CSV text (6 decimals), with ``#`` comment lines first."""
     out = io.StringIO()
     for c in header_comments:
         out.write(f"# {c}\n")

@@ -157,6 +157,7 @@ def _led_spectrum(led: LED) -> np.ndarray:
     return (g + 2 * g**5) / 3
 
 
+@lru_cache(maxsize=None)
 def _illuminant(name: str) -> np.ndarray:
     import colour
 
