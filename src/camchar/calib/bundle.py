@@ -274,7 +274,8 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         if "x" in cache and np.array_equal(cache["x"], x):
             return cache["r"], cache["J"]
         m = model_of(x)
-        ps, r, d_par, d_pose = _refine_poses(m, state["poses"], data, kind)
+        ps, r, d_par, d_pose = _refine_poses(m, state["poses"], data, kind, iters=state.get("iters", 4))
+        state["iters"] = 2  # warm-started poses need fewer steps
         if np.all(np.isfinite(r)):
             state["poses"] = ps
         d_c = d_par[:, :, free]
@@ -356,12 +357,12 @@ def covariance(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
     JTJ = (J.T @ J).toarray()
     d = np.sqrt(np.maximum(np.diag(JTJ), 1e-300))
     Ns = JTJ / np.outer(d, d)
+    ev = np.linalg.eigvalsh(Ns)
+    cond = float(ev[-1] / ev[0]) if ev[0] > 0 else float("inf")
     try:
         inv = np.linalg.inv(Ns)
-        cond = float(np.linalg.cond(Ns))
     except np.linalg.LinAlgError:
         inv = np.linalg.pinv(Ns)
-        cond = float("inf")
     C = inv / np.outer(d, d) * sigma2
     P = model.params.size
     cov = np.full((P, P), np.nan)

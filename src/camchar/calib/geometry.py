@@ -118,6 +118,13 @@ def transform_jacobian(poses: np.ndarray, view: np.ndarray, points: np.ndarray):
     return pc, d
 
 
+def _null_vector(A: np.ndarray) -> np.ndarray:
+    """Unit vector minimising ``|A x|`` (smallest eigenvector of ``A^T A``; small dense problem,
+    kept off the threaded SVD path that is slow on a loaded machine)."""
+    w, v = np.linalg.eigh(A.T @ A)
+    return v[:, 0]
+
+
 def _normalising_transform(p: np.ndarray) -> np.ndarray:
     c = p.mean(axis=0)
     s = np.sqrt(2) / max(np.mean(np.linalg.norm(p - c, axis=1)), 1e-12)
@@ -150,8 +157,7 @@ def homography_dlt(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     A[0::2, 6:9] = -d[:, 0:1] * s
     A[1::2, 3:6] = s
     A[1::2, 6:9] = -d[:, 1:2] * s
-    _, _, vt = np.linalg.svd(A)
-    Hn = vt[-1].reshape(3, 3)
+    Hn = _null_vector(A).reshape(3, 3)
     H = np.linalg.inv(Td) @ Hn @ Ts
     return H / H[2, 2]
 
@@ -185,8 +191,7 @@ def zhang_intrinsics(homographies: list[np.ndarray], image_size: tuple[int, int]
         V.append([0, 1, 0, 0, 0, 0])  # zero skew, weighted like one equation
         V = np.array(V)
         V /= np.linalg.norm(V, axis=1, keepdims=True)
-        _, _, vt = np.linalg.svd(V)
-        B11, B12, B22, B13, B23, B33 = vt[-1]
+        B11, B12, B22, B13, B23, B33 = _null_vector(V)
         den = B11 * B22 - B12**2
         if abs(den) > 1e-15 and abs(B11) > 1e-15:
             v0 = (B12 * B13 - B11 * B23) / den
@@ -261,10 +266,10 @@ def dlt_camera(points: np.ndarray, pixels: np.ndarray):
     A[0::2, 8:12] = -x[:, 0:1] * X
     A[1::2, 4:8] = X
     A[1::2, 8:12] = -x[:, 1:2] * X
-    _, sv, vt = np.linalg.svd(A)
+    sv = np.linalg.svd(A, compute_uv=False)
     if sv[-2] < 1e-9 * sv[0]:
         raise InputError("the control points are degenerate for the DLT (coplanar or collinear)")
-    P = np.linalg.inv(Tx) @ vt[-1].reshape(3, 4) @ Tp
+    P = np.linalg.inv(Tx) @ _null_vector(A).reshape(3, 4) @ Tp
     M = P[:, :3]
     if np.linalg.det(M) < 0:
         P, M = -P, -M

@@ -161,7 +161,7 @@ def fit_inverse_model(model: PinholeBrown, step_px: int = 12) -> dict:
     ok = np.all(np.isfinite(rays), axis=1) & (rays[:, 2] > 0)
     u = rays[ok, :2] / rays[ok, 2:3]
     A, b = _inverse_rows(ud[ok], u)
-    a, *_ = np.linalg.lstsq(A, b, rcond=None)
+    a = np.linalg.solve(A.T @ A, A.T @ b)  # 8 x 8 normal equations (well conditioned here)
     err = (apply_inverse_model(a, ud[ok]) - u) * [fx, fy]
     e = np.linalg.norm(err, axis=1)
     return {"a": a.tolist(), "rms_px": float(np.sqrt(np.mean(e**2))), "max_px": float(e.max()),

@@ -1,0 +1,165 @@
+"""Calibration benchmark: uncertainty honesty, accuracy against OpenCV, polynomial orders, speed.
+
+Prints figures; exits 0. Runs in well under 2 minutes on one core.
+
+    .venv/bin/python benchmarks/bench_calib.py [--quick]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import cv2
+import numpy as np
+
+from camchar.calib import PinholeBrown
+from camchar.calib.bundle import covariance, synthetic_data
+from camchar.calib.diagnostics import projection_diff
+from camchar.calib.geometry import rotation_matrix
+from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start
+from camchar.calib.inputs import screen_views
+from camchar.calib.polyfit import fit_polyangle
+from camchar.targets import Board
+
+BOARD = Board("chessboard", 9, 6, 0.026)
+QUICK = "--quick" in sys.argv
+
+
+def eyecam():
+    try:
+        from camchar.synth.cameras import preset_camera
+
+        return preset_camera("eyecam")
+    except Exception:  # noqa: BLE001 - fall back to an equivalent camera
+        return PinholeBrown((768, 576), fx=609.6, fy=609.6, cx=383.5, cy=287.5, k1=-0.32, k2=0.09)
+
+
+ORDINARY = PinholeBrown((640, 480), fx=520.0, fy=522.0, cx=322.0, cy=236.0, k1=-0.12, k2=0.05, p1=5e-4, p2=-3e-4)
+
+
+def poses_for(n, seed, dist=(0.18, 0.35), spread=(0.15, 0.12), tilt=0.45):
+    rng = np.random.default_rng(seed)
+    c = BOARD.object_points().mean(axis=0)
+    out = []
+    for _ in range(n):
+        r = rng.normal(0, tilt, 3)
+        r[2] = rng.normal(0, 0.2)
+        t = -rotation_matrix(r) @ c + [rng.uniform(-spread[0], spread[0]), rng.uniform(-spread[1], spread[1]),
+                                       rng.uniform(*dist)]
+        out.append(np.r_[r, t])
+    return np.array(out)
+
+
+def cv_lists(data):
+    obj = [data.object_points[m].astype(np.float32) for _, m in data.views()]
+    img = [data.pixels[m].astype(np.float32) for _, m in data.views()]
+    return obj, img
+
+
+def honesty(cam, name, trials, views, noise):
+    inside, z_all, rms_ratio = [], [], []
+    free = slice(0, 8)
+    for t in range(trials):
+        data = synthetic_data(cam, BOARD, poses_for(views, 1000 + t), noise_px=noise, seed=t)
+        fit = calibrate_heikkila1997(data)
+        cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+        z = (fit.model.params[free] - cam.params[free]) / np.sqrt(np.diag(cov))[free]
+        z_all.append(z)
+        inside.append(np.abs(z) < 3)
+        rms_ratio.append(np.sqrt(s2) / noise)
+    z_all = np.array(z_all)
+    frac = np.mean(inside)
+    print(f"  {name:9s} {trials} trials x {views} views, noise {noise} px: parameters within 3 sigma "
+          f"{100 * frac:.1f} % (target >= 95 %), RMS(z) {np.sqrt(np.mean(z_all**2)):.2f} (ideal 1), "
+          f"fit RMS / noise floor {np.mean(rms_ratio):.3f} (target within 10 %: 0.9-1.1)")
+    return frac
+
+
+def main():
+    t_start = time.perf_counter()
+    print("== Monte-Carlo honesty (Heikkilä model, k3 = 0; f, aspect, pp, k1, k2, p1, p2)")
+    trials = 8 if QUICK else 20
+    honesty(ORDINARY, "ordinary", trials, 25, 0.2)
+    honesty(eyecam(), "eyecam", trials, 25, 0.3)
+
+    print("== Heikkilä vs OpenCV calibrateCamera (same model: CALIB_FIX_K3), 30 views, 0.2 px")
+    for name, cam in (("ordinary", ORDINARY), ("eyecam", eyecam())):
+        data = synthetic_data(cam, BOARD, poses_for(30, 7), noise_px=0.2, seed=3)
+        fit = calibrate_heikkila1997(data)
+        obj, img = cv_lists(data)
+        K0 = np.array(fit.extra["start"]["K"])
+        _, K, D, _, _ = cv2.calibrateCamera(obj, img, data.image_size, K0, np.zeros(5),
+                                            flags=cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_K3)
+        ours = fit.model.params[:4]
+        theirs = np.array([K[0, 0], K[1, 1], K[0, 2], K[1, 2]])
+        rel = np.abs(ours / theirs - 1)
+        print(f"  {name:9s} max relative difference fx fy cx cy: {rel.max():.2e} (target < 1e-3) "
+              f"{'OK' if rel.max() < 1e-3 else 'FAIL'}")
+
+    print("== Polynomial angle models on the eyecam (768x576, 92 deg diagonal), 25 views, 0.2 px")
+    cam = eyecam()
+    data, _ = screen_views(synthetic_data(cam, BOARD, poses_for(25, 11, dist=(0.15, 0.32), spread=(0.2, 0.15)),
+                                          noise_px=0.2, seed=5))
+    h = calibrate_heikkila1997(data)
+    print(f"  (observations reach {100 * np.max(np.linalg.norm(data.pixels - [383.5, 287.5], axis=1)) / np.hypot(383.5, 287.5):.0f} % "
+          "of the centre-to-corner radius)")
+    res = {}
+    for order in (1, 3, 5):
+        t0 = time.perf_counter()
+        fit = fit_polyangle(data, order, (h.model, h.poses))
+        dt = time.perf_counter() - t0
+        from camchar.calib.calibrate import _residuals
+
+        rpx, rrad = _residuals(fit)
+        board_rms = np.sqrt(np.mean(np.sum(rpx**2, axis=1)))
+        d = projection_diff(fit.model, cam, step_px=8, observed=data.pixels)
+        res[order] = (board_rms, d["rms_px"], d["rms_observed_px"])
+        print(f"  poly{order}: board points {board_rms:.3f} px (angle {np.sqrt(np.mean(np.sum(rrad**2, 1))) * 1e3:.3f} mrad), "
+              f"dense grid vs truth: whole image RMS {d['rms_px']:.3f} px / max {d['max_px']:.2f} px, "
+              f"observed area RMS {d['rms_observed_px']:.3f} px; fit {dt * 1e3:.0f} ms")
+    print(f"  poly1 / poly3 RMS ratio: board points {res[1][0] / res[3][0]:.1f}x, dense grid {res[1][1] / res[3][1]:.1f}x "
+          "(target >= 10x); "
+          f"poly3 whole-image RMS {res[3][1]:.2f} px (target < 0.3 px where the lens allows)")
+
+    print("== Fit speed: 30 views x 54 corners, 0.2 px (median of 5)")
+    cam = ORDINARY
+    data = synthetic_data(cam, BOARD, poses_for(30, 21, dist=(0.35, 0.55), spread=(0.05, 0.04)), noise_px=0.2, seed=9)
+    assert data.n_points == 30 * 54, data.n_points
+    obj, img = cv_lists(data)
+
+    def med(f, n=5):
+        ts = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t0)
+        return float(np.median(ts))
+
+    start = closed_form_start(data)
+    t_h = med(lambda: calibrate_heikkila1997(data))
+    t_cv = med(lambda: cv2.calibrateCamera(obj, img, data.image_size, start[0].copy(), np.zeros(5),
+                                           flags=cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_K3))
+    t_cv_own = med(lambda: cv2.calibrateCamera(obj, img, data.image_size, None, None))
+    h = calibrate_heikkila1997(data)
+    t_p1 = med(lambda: fit_polyangle(data, 1, (h.model, h.poses)))
+    t_p3 = med(lambda: fit_polyangle(data, 3, (h.model, h.poses)))
+    try:
+        from camchar.calib.mrcal_fit import fit_mrcal
+
+        data.meta["board"] = BOARD
+        t_m = med(lambda: fit_mrcal(data, "opencv8", (h.model, h.poses), uncertainty_step_px=10**6), 3)
+        mr = f"{t_m * 1e3:.0f} ms (mrcal.optimize LENSMODEL_OPENCV8)"
+    except Exception as e:  # noqa: BLE001
+        mr = f"unavailable ({e})"
+    print(f"  Heikkilä (4 steps, incl. closed-form start and inverse model): {t_h * 1e3:.0f} ms")
+    print(f"  cv2.calibrateCamera (guess, FIX_K3): {t_cv * 1e3:.0f} ms; without a guess: {t_cv_own * 1e3:.0f} ms")
+    print(f"  ratio Heikkilä / OpenCV: {t_h / t_cv:.2f}x (target <= 3x); mrcal: {mr}")
+    tot = t_h + t_p1 + t_p3
+    print(f"  Heikkilä + poly1 + poly3: {tot * 1e3:.0f} ms (poly1 {t_p1 * 1e3:.0f}, poly3 {t_p3 * 1e3:.0f}) "
+          f"(target < 1000 ms) {'OK' if tot < 1 else 'FAIL'}")
+    print(f"== done in {time.perf_counter() - t_start:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
