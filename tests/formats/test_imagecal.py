@@ -108,3 +108,11 @@ def test_bad_files_name_file_and_line(tmp_path, text, line, msg):
     with pytest.raises(InputError, match=msg) as e:
         read_imagecal(p)
     assert e.value.line == line and e.value.path == str(p)
+
+
+def test_image_size_kept_through_the_header(tmp_path):
+    cam = PinholeBrown((800, 600), fx=900.0, fy=900.0, cx=420.0, cy=280.0)
+    write_model(tmp_path / "c.imagecal.txt", cam, "imagecal")
+    poly = read_model(tmp_path / "c.imagecal.txt")
+    assert poly.image_size == (800, 600)
+    np.testing.assert_allclose(poly.origin, (420.0, 280.0), atol=1e-9)

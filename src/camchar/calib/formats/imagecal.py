@@ -22,8 +22,9 @@ Layout (Hobbs 2003, as described in the study's file header)::
 
 with ``u, v`` the direction-corrected column / row offsets from the origin and the higher
 terms (inferred) in :func:`camchar.calib.polyangle.monomial_exponents` order. The file stores
-neither the image size nor the direction signs: the reader takes the size from the origin
-(``2 * origin + 1``) unless told, and GIMP signs (column +1, row -1) unless told.
+neither the image size nor the direction signs: the reader takes the size from a header comment
+``image W x H px`` (camchar writes one), else from the origin (``2 * origin + 1``), unless told;
+and GIMP signs (column +1, row -1) unless told.
 
 A *non-polynomial* central model is exported by fitting the angle polynomial by least squares
 to the rays of a dense pixel grid (:func:`fit_polyangle`); its approximation error (max and
@@ -39,6 +40,7 @@ References
 from __future__ import annotations
 
 import datetime as _dt
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,6 +55,8 @@ __all__ = [
     "ImagecalFile", "read_imagecal", "parse_imagecal", "format_imagecal", "write_imagecal",
     "fit_polyangle", "imagecal_from_models", "HEADER_LINES",
 ]
+
+_SIZE_RE = re.compile(r"\bimage (\d+) x (\d+) px\b")
 
 #: Number of comment lines camchar writes (the study's file has 10).
 HEADER_LINES = 10
@@ -174,6 +178,10 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
             v = _number(t, path, n, f"coefficient {c + 1}")
             tokens[(2 + c, k)] = t
             (el if k % 2 == 0 else az)[k // 2, c] = v
+    if image_size is None:  # camchar writes it in the header; else assume a centred origin
+        hit = next((m for m in (_SIZE_RE.search(h) for h in header) if m), None)
+        if hit:
+            image_size = (int(hit.group(1)), int(hit.group(2)))
     if image_size is None:
         image_size = (int(round(2 * origins[0] + 1)), int(round(2 * origins[1] + 1)))
         if image_size[0] <= 0 or image_size[1] <= 0:
