@@ -82,8 +82,11 @@ def pose(
     for o in obs.values():
         check_in_image(model, o)
     tru = load_truth(truth) if truth else {}
+    def _mfitvid_name(name):
+        return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(name).stem or name) + ".mfitvid.txt"
+
     if out is not None:
-        for name in ("poses.csv", "poses.json"):
+        for name in ["poses.csv", "poses.json"] + [_mfitvid_name(k) for k in obs]:
             check_writable(out / name, force)
     results, failed = {}, list(bad_images) if images else []
     for name, o in progress(list(obs.items()), total=len(obs), description="pose"):
@@ -110,8 +113,7 @@ def pose(
         atomic_write_text(out / "poses.csv", table_csv(rows), force=force)
         atomic_write_json(out / "poses.json", payload, force=force)
         for name, r in results.items():
-            safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(name).stem or name)
-            atomic_write_text(out / f"{safe}.mfitvid.txt", r.mfitvid_text(), force=True)
+            atomic_write_text(out / _mfitvid_name(name), r.mfitvid_text(), force=force)
     if as_json:
         print_json(payload)
     elif not state.quiet:
