@@ -36,13 +36,15 @@ def test_opencv_stereo_left_matches_direct_opencv(real_data):
     assert data.n_views >= 12
     res = calibrate(data, ["heikkila", "opencv5", "poly3"], rejected=rejected, cross_validate=False)
     ours = res.fits["opencv5"]
-    obj = [data.object_points[m].astype(np.float32) for _, m in data.views()]
-    img = [data.pixels[m].astype(np.float32) for _, m in data.views()]
-    kept = {o["view"] for o in ours.outliers}
-    if not kept:  # same points: the same optimum to high precision
-        rms, K, D, _, _ = cv2.calibrateCamera(obj, img, data.image_size, None, None)
-        np.testing.assert_allclose(ours.model.params[:4], [K[0, 0], K[1, 1], K[0, 2], K[1, 2]], rtol=1e-3)
-        assert ours.rms_per_point_px == pytest.approx(rms, rel=1e-3)  # OpenCV's RMS is per point
+    # OpenCV directly on the very points camchar's fit used (after its outlier screening)
+    used = ours.data
+    obj = [used.object_points[m].astype(np.float32) for _, m in used.views()]
+    img = [used.pixels[m].astype(np.float32) for _, m in used.views()]
+    rms, K, D, _, _ = cv2.calibrateCamera(obj, img, used.image_size, None, None)
+    np.testing.assert_allclose(ours.model.params[:4], [K[0, 0], K[1, 1], K[0, 2], K[1, 2]], rtol=1e-3)
+    np.testing.assert_allclose(ours.model.params[4:], np.ravel(D)[:5], atol=1e-3)
+    assert ours.rms_per_point_px == pytest.approx(rms, rel=1e-3)  # OpenCV's RMS is per point
+    assert len(ours.outliers) < 0.1 * data.n_points
     sd = ours.param_std
     assert np.all(sd[:4] > 0) and np.all(sd[:4] < 5)
     assert ours.rms_per_point_px < 0.5
