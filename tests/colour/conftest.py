@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
 
@@ -28,7 +26,3 @@ def exp2_analysed(exp2_sets, tmp_path_factory):
     root = tmp_path_factory.mktemp("exp2out")
     return {cam: analyse(d, root / cam, plots=(cam == "eyecam"), plot_formats=("png", "svg"))
             for cam, d in exp2_sets.items()}
-
-
-def load_truth(folder):
-    return json.loads((folder / "truth.json").read_text())
