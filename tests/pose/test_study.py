@@ -91,3 +91,19 @@ def test_sensitivity_two_pixel_shift_and_noise(study, fits):
     np.testing.assert_allclose(mc["std"], lin["std"], rtol=0.3)
     sc = scale_sensitivity(study.model, o.xyz, o.pixels, eps=0.02, start=r.params)
     assert 0.08 < sc[0] < 0.15  # angles 2 % too big -> target looks nearer: X up by ~2 % of 5.3 m
+
+
+def test_covariance_of_17jul_0013_like_mfitvids(study):
+    """Mfitvid's printed covariance eigenvalues for 17jul-0013 (seed-notes section 5) against
+    camchar's fit of the same image with the same sigma: each within a factor of 2, and the
+    Y-yaw correlation near the study's -0.997 (camchar: -0.976). The study's curvature matrix
+    is not comparable element by element (its parameter scaling is not documented)."""
+    k = "17jul-0013"
+    o = study.observations[k]
+    r = fit_pose(study.model, o.xyz, o.pixels, start_xyz=study.truth[k])
+    printed = np.sort([0.046283, 0.023172, 0.038283, 0.000555, 0.000003, 0.000003])[::-1]
+    ours = np.sort(np.linalg.eigvalsh(r.covariance))[::-1]
+    ratio = ours / printed
+    print("\ncovariance eigenvalues camchar / Mfitvid:", np.round(ratio, 2))
+    assert np.all((ratio > 0.5) & (ratio < 2.0))
+    assert -1.0 < r.correlation[1, 3] < -0.95
