@@ -67,6 +67,7 @@ def test_dominant_wavelength_of_narrow_green_led():
     assert abs(wl - 530) <= 1 and purity > 0.95
 
 
-def test_srgb_red_dominant_wavelength_bounds_any_camera():
-    # The sRGB red primary's dominant wavelength: the reddest an sRGB-assumed camera can report.
-    assert dominant_wavelength(np.array([0.64, 0.33]))[0] == 611.0
+def test_srgb_red_primary_dominant_wavelength():
+    # The sRGB red primary lies on the line from D65 to about 611 nm on the spectral locus.
+    wl, purity = dominant_wavelength(np.array([0.64, 0.33]))
+    assert wl == 611.0 and 0.85 < purity < 0.95

@@ -174,11 +174,14 @@ def _camera_chromaticity(recs: list[dict], model: dict) -> dict:
     return {
         "n_regions": len(cols), "rg_mean": rg.tolist(), "xy_mean": xy.tolist(), "dominant_nm": dom,
         "purity": pur,
-        "vs_model": (f"recorded xy ({xy[0]:.3f}, {xy[1]:.3f}), dominant {dom:.0f} nm (negative = purple, "
-                     f"complementary), purity {pur:.2f}; the LED model gives xy ({model['xy'][0]:.3f}, "
+        "vs_model": (f"recorded xy ({xy[0]:.3f}, {xy[1]:.3f}), dominant {dom:.0f} nm"
+                     f"{' (negative: a purple; minus the complementary wavelength)' if dom < 0 else ''}, "
+                     f"purity {pur:.2f}; the LED model gives xy ({model['xy'][0]:.3f}, "
                      f"{model['xy'][1]:.3f}), dominant {model['dominant_nm_model']:.0f} nm, purity "
                      f"{model['purity_model']:.2f} (datasheet {model['dominant_nm_datasheet']:.0f} nm). "
-                     "An sRGB-encoded camera cannot record beyond its red primary (dominant 611 nm)."),
+                     "Under the sRGB assumption no recorded colour can be purer than the sRGB gamut allows "
+                     "(red primary xy 0.64, 0.33, purity about 0.9); a dominant wavelength means little at "
+                     "low purity."),
     }
 
 
