@@ -67,6 +67,10 @@ def test_synthetic_photo_gives_the_pinhole_ifov(tmp_path):
     expect_px = f * 0.026 / 0.15  # 74.53 px
     # corner localisation ~0.1-0.2 px (the study counted to +/-2 px)
     assert abs(m["width_px"] - expect_px) < 0.3 and abs(m["height_px"] - expect_px) < 0.3
+    m2 = measure_centre_square(img, cols=9, rows=6)  # through camchar.detect's chessboard detector
+    assert abs(m2["width_px"] - expect_px) < 0.3 and abs(m2["height_px"] - expect_px) < 0.3
+    with pytest.raises(InputError, match="chessboard"):
+        measure_centre_square(img, cols=12, rows=9)
     p = tmp_path / "board.png"
     cv2.imwrite(str(p), img)
     r = runner.invoke(app, ["ifov", str(p), "--distance", "0.15", "--square", "0.026", "--json"])

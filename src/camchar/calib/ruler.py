@@ -132,14 +132,15 @@ def _find_board(gray: np.ndarray, cols: int | None, rows: int | None) -> np.ndar
     """``(R, C, 2)`` corner grid of the chessboard in ``gray`` (any size when cols/rows are None)."""
     import cv2
 
-    try:  # the detection module's detector, when it provides one
-        from camchar.detect import detect_chessboard  # type: ignore[attr-defined]
+    try:  # the detection module's detector (known board size), when it provides one
+        from camchar.detect.chessboard import detect_chessboard
     except ImportError:
         detect_chessboard = None
     if detect_chessboard is not None and cols and rows:
         det = detect_chessboard(gray, cols, rows)
         if getattr(det, "status", "") == "found":
             return np.asarray(det.pixels, dtype=float).reshape(rows, cols, 2)
+        raise InputError(det.reason or f"no {cols}x{rows} chessboard found")
     size = (cols, rows) if cols and rows else (3, 3)
     flags = cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_LARGER
     ok, corners, meta = cv2.findChessboardCornersSBWithMeta(gray, size, flags)
