@@ -12,6 +12,8 @@ from camchar.colour.analyse import SCHEMA, analyse
 from camchar.colour.tables import read_table
 from camchar.errors import InputError, OutputExistsError
 
+pytestmark = pytest.mark.slow  # the session fixture renders and analyses two sets (~8 s)
+
 
 
 def load_truth(folder):
