@@ -48,8 +48,11 @@ SYNOPSIS
                                                   "direction", "tpr", "fpr", "n_led",
                                                   "n_background", "led_mean", "background_mean",
                                                   "roc": {"fpr": [...], "tpr": [...]}}],
-                                    "recommended": {"feature", "direction", "threshold", "auc",
-                                                    "dprime", "tpr", "fpr", "verdict"},
+                                    "recommended": {"feature", "direction", "threshold" (Youden), "auc",
+                                                    "dprime", "tpr", "fpr", "verdict",
+                                                    "operating_point": {"threshold", "tpr", "fpr",
+                                                                        "max_fpr": 1e-4},
+                                                    "detector_threshold"},   # what detect uses
                                     "detector_file": "out/detector-eyecam.json"}},
       "saturation": {"<camera>": {"all_clipped_fraction_mean", "core_purity_mean",
                                   "rim_purity_mean", "core_rg_mean", "rim_rg_mean", "verdict"}},
@@ -79,7 +82,7 @@ from camchar.colour.features import FEATURES, led_and_ring_pixels
 from camchar.colour.images import read_image
 from camchar.colour.manifest import Region, read_manifest, write_manifest
 from camchar.colour.saturation import colour_of_pixels, saturation_diagnostics
-from camchar.colour.separability import recommend_feature, separability
+from camchar.colour.separability import operating_point, recommend_feature, separability
 from camchar.colour.stats import region_statistics
 from camchar.colour.tables import AVG, Row, aggregate_rows, table_csv, table_markdown, with_led_avg
 from camchar.errors import InputError
@@ -304,10 +307,23 @@ def analyse(source: str | Path, out_dir: str | Path | None = None, force: bool =
         ringpx = np.concatenate(pix[c]["ring"] + pix[c]["global"])
         res = [separability(fn(ledpx), fn(ringpx), name) for name, fn in FEATURES.items()]
         rec = recommend_feature(res, c)
+        fn = FEATURES[rec["feature"]]
+        op = operating_point(fn(ledpx), fn(ringpx), rec["direction"], max_fpr=1e-4)
+        rec["operating_point"] = op
+        # The detector sees whole images: use the stricter of Youden's and the low-FPR threshold
+        # unless that would keep fewer than half the LED pixels.
+        stricter = max(rec["threshold"], op["threshold"]) if rec["direction"] == ">" else \
+            min(rec["threshold"], op["threshold"])
+        det_thr = stricter if op["tpr"] >= 0.5 else rec["threshold"]
+        rec["detector_threshold"] = det_thr
+        if det_thr != rec["threshold"]:
+            rec["verdict"] += (f"; on whole images use {rec['feature']} {rec['direction']} {det_thr:.3g} "
+                               f"(TPR {op['tpr']:.3f} at FPR {op['fpr']:.1e} <= {op['max_fpr']:.0e})")
         areas = [r["rect"][2] * r["rect"][3] for r in records if r["camera"] == c and r["kind"] == "led"]
-        det = Detector(rec["feature"], rec["threshold"], rec["direction"], camera=c,
+        det = Detector(rec["feature"], det_thr, rec["direction"], camera=c,
                        min_area_px=max(3, int(0.3 * min(areas))), max_area_px=int(20 * max(areas)) + 50,
                        evidence={k: rec[k] for k in ("auc", "dprime", "tpr", "fpr")} | {
+                           "youden_threshold": rec["threshold"], "operating_point": op,
                            "n_led": res[0].n_led, "n_background": res[0].n_background,
                 "n_ring": int(sum(len(v) for v in pix[c]["ring"])), "verdict": rec["verdict"]})
         sepa[c] = {"features": [s.to_dict() for s in res], "recommended": rec, "detector": det.to_dict()}

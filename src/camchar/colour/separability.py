@@ -38,7 +38,8 @@ from scipy.stats import rankdata
 
 from camchar.errors import InputError
 
-__all__ = ["Separability", "separability", "roc_curve", "auc_mann_whitney", "dprime", "recommend_feature"]
+__all__ = ["Separability", "separability", "roc_curve", "auc_mann_whitney", "dprime", "recommend_feature",
+           "operating_point"]
 
 
 def auc_mann_whitney(pos: np.ndarray, neg: np.ndarray) -> float:
@@ -153,3 +154,22 @@ def recommend_feature(results: list[Separability], camera: str = "this camera") 
                f"(ROC AUC {best.auc:.3f}, d-prime {best.dprime:.2f}, TPR {best.tpr:.3f} at FPR {best.fpr:.3f})")
     return {"feature": best.feature, "direction": best.direction, "threshold": best.threshold,
             "auc": best.auc, "dprime": best.dprime, "tpr": best.tpr, "fpr": best.fpr, "verdict": verdict}
+
+
+def operating_point(led: np.ndarray, background: np.ndarray, direction: str = ">", max_fpr: float = 1e-4) -> dict:
+    """The most sensitive threshold whose false-positive rate is at most ``max_fpr``.
+
+    Youden's threshold balances the two error rates, but a detector applied to whole images
+    sees far more background than LED pixels, so it needs a much lower false-positive rate.
+
+    Examples
+    --------
+    >>> op = operating_point(np.array([5.0, 6, 7]), np.array([1.0, 2, 3, 6]), max_fpr=0.0)
+    >>> op["threshold"], round(op["tpr"], 4), op["fpr"]
+    (6.5, 0.3333, 0.0)
+    """
+    sign = 1.0 if direction == ">" else -1.0
+    thr, tpr, fpr = roc_curve(sign * np.asarray(led, float), sign * np.asarray(background, float))
+    ok = np.flatnonzero(fpr <= max_fpr)
+    j = ok[np.argmax(tpr[ok])]
+    return {"threshold": float(sign * thr[j]), "tpr": float(tpr[j]), "fpr": float(fpr[j]), "max_fpr": max_fpr}
