@@ -1,0 +1,306 @@
+"""Detection over many images: inputs, reading with clear reasons, parallel workers.
+
+``detect_images(inputs, board)`` takes files, folders (their images, sorted), glob patterns
+and video frames (``collect_video_frames`` / ``"clip.mp4#frame=120"``), and returns a
+:class:`DetectionSet` with one :class:`Detection` per input and a status for each:
+
+* ``found`` / ``partial`` - usable features;
+* ``not-found`` - the image was read but the board was not found (with the reason);
+* ``unreadable`` - empty file, not an image, truncated or corrupt data (with the reason);
+* ``wrong-size`` - readable, but not the size of the majority of readable images (all views
+  of one calibration must come from one camera mode); ties go to the size seen first.
+
+The batch never stops at a bad image. Images are processed by a pool of ``workers``
+processes, each reading its own files; OpenCV's own threading is switched off in workers
+so that two workers use two cores.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> _ = (d / "empty.png").write_bytes(b"")
+>>> _ = (d / "notes.png").write_text("not an image")
+>>> s = detect_images([d], Board("chessboard", 9, 6, 0.026), workers=1)
+>>> [(pathlib.Path(v.image).name, v.status, v.reason) for v in s.views]
+[('empty.png', 'unreadable', 'empty file (0 bytes)'), ('notes.png', 'unreadable', 'not a decodable image')]
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import re
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import cv2
+import numpy as np
+
+from camchar.detect.board import detect_board
+from camchar.detect.result import Detection, DetectionSet
+from camchar.errors import InputError
+from camchar.targets import Board
+
+__all__ = ["IMAGE_SUFFIXES", "expand_inputs", "read_image", "detect_one", "detect_images", "collect_video_frames",
+           "VIDEO_FRAME_RE"]
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm", ".pnm", ".webp")
+VIDEO_FRAME_RE = re.compile(r"^(?P<path>.+)#frame=(?P<frame>\d+)$")
+
+
+def expand_inputs(inputs: Iterable[str | Path]) -> list[str]:
+    """Files, folders and glob patterns to a list of image paths (in order, no duplicates).
+
+    Raises
+    ------
+    InputError
+        For a path that does not exist and matches nothing, or when nothing at all is found.
+    """
+    out: list[str] = []
+    seen = set()
+
+    def add(p):
+        k = os.path.abspath(p)
+        if k not in seen:
+            seen.add(k)
+            out.append(str(p))
+
+    any_input = False
+    for item in inputs:
+        any_input = True
+        s = str(item)
+        p = Path(s)
+        if VIDEO_FRAME_RE.match(s):
+            add(s)
+        elif p.is_dir():
+            files = sorted(f for f in p.iterdir() if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES)
+            if not files:
+                raise InputError(f"folder has no images ({', '.join(IMAGE_SUFFIXES)})", p)
+            for f in files:
+                add(f)
+        elif p.exists():
+            add(p)
+        elif glob.has_magic(s):
+            matches = sorted(m for m in glob.glob(s, recursive=True) if Path(m).is_file())
+            if not matches:
+                raise InputError("pattern matches no files", s)
+            for m in matches:
+                add(m)
+        else:
+            raise InputError("no such file or folder", s)
+    if not any_input or not out:
+        raise InputError("no input images given")
+    return out
+
+
+def read_image(path: str | Path) -> tuple[np.ndarray | None, str]:
+    """Read an image (or ``video#frame=N``) as stored; return ``(image, "")`` or ``(None, reason)``."""
+    s = str(path)
+    m = VIDEO_FRAME_RE.match(s)
+    if m and not Path(s).exists():
+        cap = cv2.VideoCapture(m["path"])
+        try:
+            if not cap.isOpened():
+                return None, "video cannot be opened"
+            cap.set(cv2.CAP_PROP_POS_FRAMES, int(m["frame"]))
+            ok, frame = cap.read()
+        finally:
+            cap.release()
+        return (frame, "") if ok else (None, f"frame {m['frame']} cannot be read")
+    try:
+        data = Path(s).read_bytes()
+    except OSError as e:
+        return None, f"cannot read ({e.strerror})"
+    if not data:
+        return None, "empty file (0 bytes)"
+    if data[:2] == b"\xff\xd8" and data.rfind(b"\xff\xd9") == -1:
+        return None, "truncated JPEG (no end-of-image marker)"
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    if img is None or img.size == 0:
+        return None, "not a decodable image"
+    return img, ""
+
+
+def detect_one(source: str, board: Board, image: np.ndarray | None = None, options: dict | None = None) -> Detection:
+    """Read (unless ``image`` is given) and detect one view; never raises for bad data."""
+    if image is None:
+        image, reason = read_image(source)
+        if image is None:
+            return Detection(source, "unreadable", reason)
+    size = (int(image.shape[1]), int(image.shape[0]))
+    try:
+        det = detect_board(image, board, **(options or {}))
+    except cv2.error as e:
+        return Detection(source, "not-found", f"OpenCV error: {str(e).strip().splitlines()[-1]}", image_size=size)
+    except InputError as e:
+        return Detection(source, "unreadable", e.message, image_size=size)
+    det.image = source
+    return det
+
+
+def _context():
+    # forkserver: workers fork from a clean server that imported OpenCV once. Plain fork
+    # deadlocks once OpenCV's thread pool has run in the parent; spawn re-imports per worker.
+    # (Like any multiprocessing use, a calling script needs an `if __name__ == "__main__"`
+    # guard; the camchar CLI has one.)
+    import multiprocessing as mp
+
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["camchar.detect.batch"])
+    return ctx
+
+
+def _worker_init():
+    cv2.setNumThreads(1)
+
+
+def _detect_job(args):
+    source, board_dict, options = args
+    return detect_one(source, Board.from_dict(board_dict), options=options)
+
+
+def collect_video_frames(path: str | Path, every: int = 1) -> list[str]:
+    """Names ``"path#frame=N"`` of every ``every``-th frame of a video.
+
+    Raises
+    ------
+    InputError
+        When the video cannot be opened or has no frames.
+    """
+    if every < 1:
+        raise InputError(f"--every must be >= 1, got {every}")
+    cap = cv2.VideoCapture(str(path))
+    if not Path(path).is_file():
+        raise InputError("no such video file", path)
+    if not cap.isOpened():
+        raise InputError("cannot open video (unknown format or codec)", path)
+    n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+    if n <= 0:  # some containers do not say: count by reading
+        n = 0
+        while cap.grab():
+            n += 1
+    cap.release()
+    if n == 0:
+        raise InputError("video has no frames", path)
+    return [f"{path}#frame={i}" for i in range(0, n, every)]
+
+
+def _video_frames(path: str, frames: Sequence[int]):
+    """Yield ``(index, frame)`` reading the video once, in order."""
+    want = set(frames)
+    cap = cv2.VideoCapture(path)
+    i = 0
+    try:
+        while want:
+            ok, frame = cap.read()
+            if not ok:
+                break
+            if i in want:
+                want.discard(i)
+                yield i, frame
+            i += 1
+    finally:
+        cap.release()
+
+
+def _mark_sizes(views: list[Detection], expected: tuple[int, int] | None) -> tuple[int, int] | None:
+    sizes = [v.image_size for v in views if v.status != "unreadable" and v.image_size is not None]
+    if not sizes:
+        return expected
+    if expected is None:
+        counts = Counter(sizes)
+        best = max(counts.values())
+        expected = next(s for s in sizes if counts[s] == best)
+    for i, v in enumerate(views):
+        if v.status != "unreadable" and v.image_size is not None and tuple(v.image_size) != tuple(expected):
+            views[i] = Detection(v.image, "wrong-size",
+                                 f"image is {v.image_size[0]}x{v.image_size[1]}, the set is {expected[0]}x{expected[1]}",
+                                 image_size=v.image_size)
+    return expected
+
+
+def detect_images(
+    inputs: Iterable[str | Path],
+    board: Board,
+    workers: int = 2,
+    image_size: tuple[int, int] | None = None,
+    options: dict | None = None,
+    progress: Callable[[Iterable], Iterable] | None = None,
+) -> DetectionSet:
+    """Detect ``board`` in every input image, in parallel.
+
+    Parameters
+    ----------
+    inputs : iterable of str or Path
+        Files, folders, glob patterns, or ``"video.mp4#frame=N"`` names.
+    board : Board
+    workers : int
+        Worker processes (1 = in this process). Small batches run in this process.
+    image_size : (int, int), optional
+        Expected ``(width, height)``; default: the most common size of the readable images.
+    options : dict, optional
+        Passed to the pattern's detector (e.g. ``{"refine": None}``).
+    progress : callable, optional
+        Wraps the iterator of finished views (a progress bar).
+
+    Returns
+    -------
+    detections : DetectionSet
+        One view per input, in input order.
+    """
+    sources = expand_inputs(inputs)
+    video = {}
+    for k, s in enumerate(sources):
+        m = VIDEO_FRAME_RE.match(s)
+        if m and not Path(s).exists():
+            video.setdefault(m["path"], []).append((k, int(m["frame"])))
+    in_video = {k for lst in video.values() for k, _ in lst}
+    files = [k for k in range(len(sources)) if k not in in_video]
+    views: list[Detection | None] = [None] * len(sources)
+    total = len(sources)
+
+    def finished():
+        # video frames: read once, in order, detected here or in the pool
+        use_pool = workers > 1 and total >= 2 * workers
+        if use_pool:
+            pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, mp_context=_context())
+        try:
+            if use_pool:
+                jobs = [(sources[k], board.to_dict(), options) for k in files]
+                for k, det in zip(files, pool.map(_detect_job, jobs, chunksize=max(1, len(jobs) // (8 * workers)))):
+                    views[k] = det
+                    yield det
+            else:
+                for k in files:
+                    views[k] = detect_one(sources[k], board, options=options)
+                    yield views[k]
+            for vpath, items in video.items():
+                frames = {f: k for k, f in items}
+                futs = []
+                for f, frame in _video_frames(vpath, list(frames)):
+                    k = frames.pop(f)
+                    if use_pool:
+                        futs.append((k, pool.submit(detect_one, sources[k], board, frame, options)))
+                    else:
+                        views[k] = detect_one(sources[k], board, frame, options)
+                        yield views[k]
+                for k, fut in futs:
+                    views[k] = fut.result()
+                    yield views[k]
+                for f, k in frames.items():  # past the end of the video
+                    views[k] = Detection(sources[k], "unreadable", f"frame {f} cannot be read")
+                    yield views[k]
+        finally:
+            if use_pool:
+                pool.shutdown(cancel_futures=True)
+
+    it = finished()
+    for _ in (progress(it) if progress else it):
+        pass
+    out = [v for v in views if v is not None]
+    size = _mark_sizes(out, image_size)
+    usable = {v.image_size for v in out if v.usable}
+    return DetectionSet(board, out, image_size=size if usable else None,
+                        meta={"inputs": len(sources), "workers": workers})

@@ -1,0 +1,260 @@
+"""Subpixel refinement of chessboard corners and dot centres.
+
+* Corners - ``"symmetric"``: an X-junction of a chessboard is point-symmetric about the
+  corner, ``I(c + d) = I(c - d)``, to first order even under perspective and lens
+  distortion (locally affine). The corner ``c`` minimises the weighted sum of
+  ``(I(c + d) - I(c - d))^2`` over a small disc of offsets ``d``, with ``I`` a cubic-spline
+  interpolant of the image; solved by Gauss-Newton for all corners at once. On synthetic
+  eyecam images it brings OpenCV's corners from about 0.08-0.1 px to about 0.035 px median
+  error (see ``benchmarks/bench_detect.py``).
+* Dots - ``"centroid"``: intensity-weighted centroid of the dot's darkness
+  ``clip((1 - I / B) / (1 - ink / B), 0, 1)`` (``B``: a plane fitted to the background
+  ring, so vignetting does not pull the centroid) in a window that is a disc of
+  0.48 feature spacings *on the board*, mapped into the image by the local affine map of
+  the grid (so tilted, foreshortened dots stay inside their window); iterated with the
+  window re-centred. This measures the centroid of the imaged dot, which is not the image
+  of the dot's centre (Heikkilä and Silvén): compare it with ``centroid_pixels`` of
+  synthetic truth. ``"ellipse"``: centre of ``cv2.fitEllipse`` on the half-level contour of
+  the 4x-upsampled window.
+
+References
+----------
+- Heikkilä, J. and Silvén, O. (1997). A four-step camera calibration procedure with implicit
+  image correction. CVPR 1997 (circular control points: centroid of the projected ellipse).
+- Heikkilä, J. (2000). Geometric camera calibration using circular control points.
+  IEEE TPAMI 22(10), 1066-1077.
+- Placht, S. et al. (2014). ROCHADE: robust checkerboard advanced detection for camera
+  calibration. ECCV 2014 (point symmetry of X-corners for subpixel refinement).
+- Förstner, W. and Gülch, E. (1987). A fast operator for detection and precise location of
+  distinct points, corners and centres of circular features (OpenCV's ``cornerSubPix``).
+
+Examples
+--------
+>>> import numpy as np
+>>> yy, xx = np.mgrid[0:40, 0:40].astype(float)
+>>> c0 = np.array([20.3, 18.6])
+>>> img = 120 + 80 * np.tanh(xx - c0[0]) * np.tanh(yy - c0[1])   # a smooth X-corner
+>>> r = refine_corners_symmetric(img, np.array([[20.0, 19.0]]), radius_px=np.array([5.0]))
+>>> bool(np.abs(r[0] - c0).max() < 0.01)
+True
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+from camchar.targets import Board
+
+__all__ = ["refine_corners_symmetric", "refine_dots_centroid", "refine_dots_ellipse", "CORNER_REFINERS",
+           "DOT_REFINERS", "neighbour_spacing_px"]
+
+
+def neighbour_spacing_px(board: Board, pixels: np.ndarray) -> np.ndarray:
+    """``(N,)`` smallest image distance from each grid feature to a grid neighbour."""
+    g = np.asarray(pixels, dtype=float).reshape(board.rows, board.cols, 2)
+    d = np.full((board.rows, board.cols), np.inf)
+    dx = np.linalg.norm(np.diff(g, axis=1), axis=-1)
+    dy = np.linalg.norm(np.diff(g, axis=0), axis=-1)
+    d[:, :-1] = np.minimum(d[:, :-1], dx)
+    d[:, 1:] = np.minimum(d[:, 1:], dx)
+    d[:-1, :] = np.minimum(d[:-1, :], dy)
+    d[1:, :] = np.minimum(d[1:, :], dy)
+    return d.ravel()
+
+
+def _interp(coef, pts):
+    return ndimage.map_coordinates(coef, [pts[..., 1].ravel(), pts[..., 0].ravel()], order=3,
+                                   prefilter=False, mode="nearest").reshape(pts.shape[:-1])
+
+
+def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: np.ndarray | float = 4.0,
+                             iters: int = 10) -> np.ndarray:
+    """Refine X-corners by point symmetry (see module docstring).
+
+    Parameters
+    ----------
+    image : (H, W) ndarray
+        Grey image.
+    corners : (N, 2) ndarray
+        Starting positions ``(col, row)``, within about a pixel.
+    radius_px : float or (N,) ndarray
+        Radius of the symmetric window per corner (about a third of the square size).
+    iters : int
+
+    Returns
+    -------
+    corners : (N, 2) ndarray
+        Refined positions; a corner whose refinement fails or moves by more than 1.5 px
+        keeps its starting position.
+
+    References
+    ----------
+    - Placht, S. et al. (2014). ROCHADE. ECCV 2014.
+    """
+    c0 = np.asarray(corners, dtype=float).reshape(-1, 2)
+    n = len(c0)
+    rad = np.broadcast_to(np.asarray(radius_px, dtype=float), (n,))
+    rmax = float(np.max(rad)) if n else 0.0
+    if n == 0:
+        return c0.copy()
+    coef = ndimage.spline_filter(np.asarray(image, dtype=np.float64), order=3)
+    r = int(np.ceil(rmax))
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    half = (dy > 0) | ((dy == 0) & (dx > 0))  # each pair (d, -d) once
+    d = np.stack([dx[half], dy[half]], -1).astype(float)
+    dist2 = (d**2).sum(1)
+    wgt = np.where(dist2[None, :] <= rad[:, None] ** 2,
+                   np.exp(-dist2[None, :] / (2 * (rad[:, None] / 1.5) ** 2)), 0.0)
+    c = c0.copy()
+    h = 0.05
+    ex, ey = np.array([h, 0.0]), np.array([0.0, h])
+    ok = np.ones(n, bool)
+    for _ in range(iters):
+        P = c[:, None, :] + d[None]
+        Q = c[:, None, :] - d[None]
+        res = _interp(coef, P) - _interp(coef, Q)
+        J = np.empty(res.shape + (2,))
+        for k, e in enumerate((ex, ey)):
+            J[..., k] = ((_interp(coef, P + e) - _interp(coef, Q + e)) - (_interp(coef, P - e) - _interp(coef, Q - e))) / (2 * h)
+        A = np.einsum("nm,nmi,nmj->nij", wgt, J, J)
+        b = np.einsum("nm,nmi,nm->ni", wgt, J, res)
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        good = np.abs(det) > 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2))) ** 2
+        step = np.zeros((n, 2))
+        step[good, 0] = (A[good, 1, 1] * b[good, 0] - A[good, 0, 1] * b[good, 1]) / det[good]
+        step[good, 1] = (-A[good, 1, 0] * b[good, 0] + A[good, 0, 0] * b[good, 1]) / det[good]
+        step = np.clip(step, -0.5, 0.5)
+        ok &= good
+        c = c - step
+        if np.abs(step).max() < 1e-4:
+            break
+    bad = ~ok | (np.linalg.norm(c - c0, axis=1) > 1.5) | ~np.all(np.isfinite(c), axis=1)
+    c[bad] = c0[bad]
+    return c
+
+
+def _local_affine(board: Board, pixels: np.ndarray) -> np.ndarray:
+    """``(N, 2, 2)`` image displacement per board metre around each feature (local fit)."""
+    obj = board.object_points()[:, :2]
+    g = np.arange(board.n_points).reshape(board.rows, board.cols)
+    out = np.empty((board.n_points, 2, 2))
+    for i in range(board.n_points):
+        r, c = divmod(i, board.cols)
+        nb = g[max(0, r - 1):r + 2, max(0, c - 1):c + 2].ravel()
+        X = np.column_stack([obj[nb] - obj[i], np.ones(len(nb))])
+        coef, *_ = np.linalg.lstsq(X, pixels[nb] - pixels[i], rcond=None)
+        out[i] = coef[:2].T
+    return out
+
+
+def _dot_windows(board: Board, pixels: np.ndarray):
+    """Per dot: affine map, window radius (board m), dot radius (board m)."""
+    s = float(board.spacing_m)
+    d_min = s * (np.sqrt(2) if board.pattern == "acircles" else 1.0)
+    return _local_affine(board, pixels), 0.48 * d_min, board.dot_diameter / 2
+
+
+def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, iters: int = 3) -> np.ndarray:
+    """Darkness-weighted centroids of the dots of a full grid (see module docstring).
+
+    Parameters
+    ----------
+    image : (H, W) ndarray
+        Grey image, dark dots on a light board.
+    board : Board
+    pixels : (N, 2) ndarray
+        Approximate dot centres in board order.
+    iters : int
+        Window re-centring passes.
+
+    Returns
+    -------
+    centroids : (N, 2) ndarray
+
+    References
+    ----------
+    - Heikkilä, J. and Silvén, O. (1997). CVPR 1997.
+    """
+    img = np.asarray(image, dtype=np.float64)
+    H, W = img.shape
+    pix = np.asarray(pixels, dtype=float).reshape(-1, 2)
+    A, win_m, dot_m = _dot_windows(board, pix)
+    out = pix.copy()
+    for i in range(len(pix)):
+        Ai = A[i]
+        try:
+            Ainv = np.linalg.inv(Ai)
+        except np.linalg.LinAlgError:
+            continue
+        ext = np.abs(Ai).sum(axis=1) * win_m  # bounding half-extent in px
+        c = pix[i].copy()
+        for _ in range(iters):
+            c0, c1 = int(np.floor(c[0] - ext[0])), int(np.ceil(c[0] + ext[0]))
+            r0, r1 = int(np.floor(c[1] - ext[1])), int(np.ceil(c[1] + ext[1]))
+            if c0 < 0 or r0 < 0 or c1 >= W or r1 >= H:
+                break
+            yy, xx = np.mgrid[r0:r1 + 1, c0:c1 + 1]
+            off = np.stack([xx - c[0], yy - c[1]], -1) @ Ainv.T  # board metres
+            rb = np.linalg.norm(off, axis=-1)
+            patch = img[r0:r1 + 1, c0:c1 + 1]
+            ring = (rb > 1.35 * dot_m) & (rb <= win_m)
+            core = rb < 0.5 * dot_m
+            if ring.sum() < 4 or core.sum() < 1:
+                break
+            # background as a plane through the ring (vignetting and uneven light), and
+            # darkness relative to it (the gain multiplies ink and paper alike)
+            X = np.column_stack([xx[ring] - c[0], yy[ring] - c[1], np.ones(ring.sum())])
+            plane, *_ = np.linalg.lstsq(X, patch[ring], rcond=None)
+            bgmap = plane[0] * (xx - c[0]) + plane[1] * (yy - c[1]) + plane[2]
+            ink_rel = np.percentile(patch[core] / bgmap[core], 10)
+            if not (0 < 1 - ink_rel) or plane[2] - ink_rel * plane[2] < 5:
+                break
+            wgt = np.clip((1 - patch / bgmap) / (1 - ink_rel), 0.0, 1.0) * (rb <= win_m)
+            tot = wgt.sum()
+            if tot <= 0:
+                break
+            c = np.array([(wgt * xx).sum() / tot, (wgt * yy).sum() / tot])
+        out[i] = c
+    return out
+
+
+def refine_dots_ellipse(image: np.ndarray, board: Board, pixels: np.ndarray, upsample: int = 4) -> np.ndarray:
+    """Centres of ellipses fitted to the half-level contour of each dot.
+
+    References
+    ----------
+    - Heikkilä, J. (2000). IEEE TPAMI 22(10) (ellipse centres of circular targets).
+    """
+    img = np.asarray(image, dtype=np.float32)
+    H, W = img.shape
+    pix = np.asarray(pixels, dtype=float).reshape(-1, 2)
+    A, win_m, dot_m = _dot_windows(board, pix)
+    out = pix.copy()
+    for i in range(len(pix)):
+        ext = np.abs(A[i]).sum(axis=1) * win_m
+        c0, c1 = int(np.floor(pix[i, 0] - ext[0])), int(np.ceil(pix[i, 0] + ext[0]))
+        r0, r1 = int(np.floor(pix[i, 1] - ext[1])), int(np.ceil(pix[i, 1] + ext[1]))
+        if c0 < 0 or r0 < 0 or c1 >= W or r1 >= H:
+            continue
+        patch = img[r0:r1 + 1, c0:c1 + 1]
+        big = cv2.resize(patch, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_CUBIC)
+        level = 0.5 * (np.percentile(patch, 95) + np.percentile(patch, 2))
+        mask = (big < level).astype(np.uint8)
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        if not contours:
+            continue
+        cnt = max(contours, key=cv2.contourArea)
+        if len(cnt) < 6:
+            continue
+        (ex, ey), _, _ = cv2.fitEllipse(cnt.astype(np.float32))
+        # upsampled pixel k covers original [k/u - 0.5, (k+1)/u - 0.5): centre at (k + 0.5)/u - 0.5
+        out[i] = [c0 + (ex + 0.5) / upsample - 0.5, r0 + (ey + 0.5) / upsample - 0.5]
+    return out
+
+
+#: name -> refiner(image, corners, radius_px)
+CORNER_REFINERS = {"symmetric": refine_corners_symmetric}
+#: name -> refiner(image, board, pixels)
+DOT_REFINERS = {"centroid": refine_dots_centroid, "ellipse": refine_dots_ellipse}
