@@ -135,7 +135,8 @@ def sample_poses(
     seed : int
         Same seed, same poses.
     max_tilt_deg : float
-        Largest angle between the board normal and the line of sight to its centre.
+        Largest angle between the board normal and the optical axis (the angle to the line of
+        sight is larger for boards off the axis).
     max_roll_deg : float
         Largest rotation of the board about its own normal.
     fill : (float, float)

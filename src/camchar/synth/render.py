@@ -72,7 +72,7 @@ class RenderSettings:
         20 ms apart with the camera moving) or ``"blend"`` (the same, then the rows
         averaged with their neighbours as a simple deinterlacer does).
     interlace_shift_px : float
-        Horizontal offset of the odd field in pixels.
+        Horizontal offset of the odd field in pixels (positive: scene moves right).
     rgb : bool
         Three-channel output (BGR order, as OpenCV writes it) with a slight colour cast.
     """
@@ -246,7 +246,7 @@ class Renderer:
         dn = np.float32(st.black_dn) + np.float32(st.white_dn - st.black_dn) * refl
         if st.interlace:
             # the odd field sees the same scene shifted by the motion between the fields
-            shifted = cv2.warpAffine(dn, np.float32([[1, 0, -st.interlace_shift_px], [0, 1, 0]]),
+            shifted = cv2.warpAffine(dn, np.float32([[1, 0, st.interlace_shift_px], [0, 1, 0]]),
                                      (dn.shape[1], dn.shape[0]), flags=cv2.INTER_LINEAR,
                                      borderMode=cv2.BORDER_REPLICATE)
             dn[1::2] = shifted[1::2]
