@@ -47,4 +47,4 @@ def test_partial_views():
         fracs.append(inside.mean())
     fracs = np.array(fracs)
     assert (fracs < 0.9).sum() == 3 and (fracs == 1).sum() == 6
-    assert fracs.min() >= 0.3
+    assert fracs.min() >= 0.45

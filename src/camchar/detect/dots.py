@@ -75,12 +75,15 @@ def detect_dots(image: np.ndarray, board: Board, refine: str | None = "centroid"
         gray = 255 - gray
     size = (gray.shape[1], gray.shape[0])
     flags = cv2.CALIB_CB_ASYMMETRIC_GRID if board.pattern == "acircles" else cv2.CALIB_CB_SYMMETRIC_GRID
-    how = "findCirclesGrid"
-    ok, centres = cv2.findCirclesGrid(gray, (board.cols, board.rows), flags=flags)
-    if not ok:
-        # OpenCV's default blob filter rejects small or strongly foreshortened dots
-        ok, centres = cv2.findCirclesGrid(gray, (board.cols, board.rows), flags=flags, blobDetector=_blob_detector())
-        how = "findCirclesGrid(relaxed blobs)"
+    ok, centres, how = False, None, ""
+    # plain grid search first; clustering copes better with strong perspective and
+    # distortion; relaxed blob filters last (small or very foreshortened dots)
+    for how, extra, kw in (("findCirclesGrid", 0, {}),
+                           ("findCirclesGrid(clustering)", cv2.CALIB_CB_CLUSTERING, {}),
+                           ("findCirclesGrid(relaxed blobs)", 0, {"blobDetector": _blob_detector()})):
+        ok, centres = cv2.findCirclesGrid(gray, (board.cols, board.rows), flags=flags | extra, **kw)
+        if ok and centres is not None and len(centres) == board.n_points:
+            break
     if not ok or centres is None or len(centres) != board.n_points:
         return Detection("", "not-found", f"no {board.cols}x{board.rows} {board.pattern} grid found "
                          f"(check --cols/--rows)", image_size=size)

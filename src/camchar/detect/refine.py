@@ -216,7 +216,8 @@ def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, it
             if tot <= 0:
                 break
             c = np.array([(wgt * xx).sum() / tot, (wgt * yy).sum() / tot])
-        out[i] = c
+        if np.linalg.norm(c - pix[i]) < 0.5 * dot_m * np.linalg.norm(Ai, 2):
+            out[i] = c
     return out
 
 
@@ -238,10 +239,16 @@ def refine_dots_ellipse(image: np.ndarray, board: Board, pixels: np.ndarray, ups
         r0, r1 = int(np.floor(pix[i, 1] - ext[1])), int(np.ceil(pix[i, 1] + ext[1]))
         if c0 < 0 or r0 < 0 or c1 >= W or r1 >= H:
             continue
-        patch = img[r0:r1 + 1, c0:c1 + 1]
+        patch = img[r0:r1 + 1, c0:c1 + 1].copy()
+        yy, xx = np.mgrid[r0:r1 + 1, c0:c1 + 1]
+        rb = np.linalg.norm(np.stack([xx - pix[i, 0], yy - pix[i, 1]], -1) @ np.linalg.inv(A[i]).T, axis=-1)
+        inside = rb <= win_m
+        if inside.sum() < 9:
+            continue
+        hi, lo = np.percentile(patch[inside], 95), np.percentile(patch[inside], 2)
+        patch[~inside] = hi  # neighbouring dots outside the window are not seen
         big = cv2.resize(patch, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_CUBIC)
-        level = 0.5 * (np.percentile(patch, 95) + np.percentile(patch, 2))
-        mask = (big < level).astype(np.uint8)
+        mask = (big < 0.5 * (hi + lo)).astype(np.uint8)
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         if not contours:
             continue
@@ -250,7 +257,10 @@ def refine_dots_ellipse(image: np.ndarray, board: Board, pixels: np.ndarray, ups
             continue
         (ex, ey), _, _ = cv2.fitEllipse(cnt.astype(np.float32))
         # upsampled pixel k covers original [k/u - 0.5, (k+1)/u - 0.5): centre at (k + 0.5)/u - 0.5
-        out[i] = [c0 + (ex + 0.5) / upsample - 0.5, r0 + (ey + 0.5) / upsample - 0.5]
+        c = np.array([c0 + (ex + 0.5) / upsample - 0.5, r0 + (ey + 0.5) / upsample - 0.5])
+        dot_px = dot_m * np.linalg.norm(A[i], 2)
+        if np.linalg.norm(c - pix[i]) < 0.5 * dot_px:
+            out[i] = c
     return out
 
 

@@ -143,7 +143,7 @@ def sample_poses(
         Range of board-diagonal to image-diagonal ratios.
     partial : bool
         When true, about ``partial_fraction`` of the views are pushed over an image edge so
-        that only 30-85 % of the features are visible; the others are fully visible.
+        that only 45-85 % of the features are visible; the others are fully visible.
     margin_px : float
         Fully visible views keep the board's outer squares this far inside the image.
     min_spacing_px : float
@@ -194,10 +194,15 @@ def sample_poses(
         for attempt in range(400):
             shrink = 1.0 - min(attempt, 300) / 400  # pull towards the centre when it keeps failing
             t = 0.5 + (target - 0.5) * shrink + rng.normal(0, 0.03, 2)
-            if want_partial:
-                # aim beyond the edge nearest the target so the board is cut
-                t = 0.5 + (target - 0.5) * 1.5 + rng.normal(0, 0.05, 2)
             frac = rng.uniform(*fill) * (0.7 + 0.3 * shrink)
+            if want_partial:
+                # a large board aimed near the edge beyond the target, so the edge cuts it
+                direction = target - 0.5
+                if np.linalg.norm(direction) < 0.1:
+                    a = rng.uniform(0, 2 * np.pi)
+                    direction = 0.35 * np.array([np.cos(a), np.sin(a)])
+                t = 0.5 + direction * rng.uniform(1.1, 1.5) + rng.normal(0, 0.03, 2)
+                frac = rng.uniform(max(fill), max(fill) + 0.25)
             tilt = np.radians(max_tilt_deg) * np.sqrt(rng.uniform(0.05, 1.0))
             R = _rotation(tilt, rng.uniform(0, 2 * np.pi), np.radians(rng.uniform(-max_roll_deg, max_roll_deg)))
             depth = board_diag * f_px / (frac * img_diag)
@@ -213,7 +218,7 @@ def sample_poses(
             vis = _inside(px, (w, h), 0.0) & front_f
             if want_partial:
                 frac_vis = vis.mean()
-                if not (0.3 <= frac_vis <= 0.85):
+                if not (0.45 <= frac_vis <= 0.85):
                     continue
                 # spacing among the visible features
                 pv = pairs[vis[pairs[:, 0]] & vis[pairs[:, 1]]]
