@@ -1,0 +1,116 @@
+"""Batch detection: inputs, statuses with reasons, sizes, video frames, parallel workers."""
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from camchar.detect.batch import collect_video_frames, detect_images, expand_inputs, read_image
+from camchar.errors import InputError
+from camchar.targets import Board
+
+BOARD = Board("chessboard", 6, 4, 0.03)  # as in conftest.small_views
+
+
+def _by_name(dets):
+    return {Path(v.image.split("#")[0]).name if "#" not in v.image else v.image: v for v in dets.views}
+
+
+def test_every_bad_file_gets_a_status_and_reason(bad_dir):
+    dets = detect_images([bad_dir], BOARD, workers=1)
+    v = _by_name(dets)
+    assert len(v) == 9
+    for i in range(3):
+        assert v[f"view{i}.png"].status == "found"
+    assert v["corrupt.jpg"].status == "unreadable" and v["corrupt.jpg"].reason == "not a decodable image"
+    assert v["truncated.jpg"].status == "unreadable" and "truncated JPEG" in v["truncated.jpg"].reason
+    assert v["text.png"].status == "unreadable" and v["text.png"].reason == "not a decodable image"
+    assert v["zero.png"].status == "unreadable" and v["zero.png"].reason == "empty file (0 bytes)"
+    assert v["other_size.png"].status == "wrong-size"
+    assert v["other_size.png"].reason == "image is 400x300, the set is 320x240"
+    assert v["blank.png"].status == "not-found" and "--cols/--rows" in v["blank.png"].reason
+    assert dets.image_size == (320, 240)
+    assert dets.counts() == {"found": 3, "partial": 0, "not-found": 1, "unreadable": 4, "wrong-size": 1}
+
+
+def test_majority_size_wins(tmp_path, small_views):
+    for i in range(2):
+        cv2.imwrite(str(tmp_path / f"small{i}.png"), small_views[i])
+    for i in range(3):
+        cv2.imwrite(str(tmp_path / f"big{i}.png"), cv2.resize(small_views[i], (640, 480)))
+    dets = detect_images([tmp_path], BOARD, workers=1)
+    assert dets.image_size == (640, 480)
+    assert sorted(Path(v.image).name for v in dets.views if v.status == "wrong-size") == ["small0.png", "small1.png"]
+    # an explicit size overrides the vote
+    dets = detect_images([tmp_path], BOARD, workers=1, image_size=(320, 240))
+    assert sum(v.status == "wrong-size" for v in dets.views) == 3
+
+
+def test_wrong_cols_rows(good_dir):
+    dets = detect_images([good_dir], Board("chessboard", 7, 4, 0.03), workers=1)
+    assert all(v.status == "not-found" for v in dets.views)
+    assert "no 7x4 chessboard found" in dets.views[0].reason
+    assert dets.image_size is None and not dets.usable
+
+
+def test_input_expansion(tmp_path, good_dir):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(InputError, match="folder has no images"):
+        expand_inputs([empty])
+    with pytest.raises(InputError, match="no such file or folder"):
+        expand_inputs([tmp_path / "missing.png"])
+    with pytest.raises(InputError, match="pattern matches no files"):
+        expand_inputs([str(tmp_path / "*.tif")])
+    with pytest.raises(InputError, match="no input images"):
+        expand_inputs([])
+    files = expand_inputs([str(good_dir / "view*.png"), good_dir / "view0.png", good_dir])
+    assert [Path(f).name for f in files] == ["view0.png", "view1.png", "view2.png", "view3.png"]
+
+
+def test_read_image_reasons(tmp_path):
+    (tmp_path / "a.png").write_bytes(b"")
+    assert read_image(tmp_path / "a.png") == (None, "empty file (0 bytes)")
+    img, reason = read_image(tmp_path / "missing.png")
+    assert img is None and reason.startswith("cannot read")
+
+
+def test_parallel_equals_serial(tmp_path, small_views):
+    for i, img in enumerate(small_views):
+        cv2.imwrite(str(tmp_path / f"v{i}.png"), img)
+    (tmp_path / "zz_bad.png").write_text("x")
+    serial = detect_images([tmp_path], BOARD, workers=1)
+    parallel = detect_images([tmp_path], BOARD, workers=2)
+    assert [v.status for v in serial.views] == [v.status for v in parallel.views]
+    assert [v.image for v in serial.views] == [v.image for v in parallel.views]
+    for a, b in zip(serial.views, parallel.views):
+        assert np.allclose(a.pixels, b.pixels)
+
+
+def test_video_frames(tmp_path, small_views):
+    path = tmp_path / "clip.avi"
+    vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 25, (320, 240), False)
+    assert vw.isOpened()
+    for img in small_views[:4] + [np.full((240, 320), 128, np.uint8)]:
+        vw.write(img)
+    vw.release()
+    names = collect_video_frames(path, every=2)
+    assert names == [f"{path}#frame=0", f"{path}#frame=2", f"{path}#frame=4"]
+    dets = detect_images(names, BOARD, workers=1)
+    assert [v.status for v in dets.views] == ["found", "found", "not-found"]
+    assert dets.views[0].image == f"{path}#frame=0"
+    with pytest.raises(InputError, match="no such video"):
+        collect_video_frames(tmp_path / "none.mp4")
+    (tmp_path / "fake.mp4").write_text("not a video")
+    with pytest.raises(InputError):
+        collect_video_frames(tmp_path / "fake.mp4")
+
+
+def test_many_images_without_a_board(tmp_path):
+    rng = np.random.default_rng(3)
+    for i in range(30):
+        cv2.imwrite(str(tmp_path / f"n{i:02d}.png"), rng.integers(0, 256, (48, 64), dtype=np.uint8))
+    dets = detect_images([tmp_path], BOARD, workers=2)
+    assert len(dets.views) == 30
+    assert dets.counts()["not-found"] == 30
