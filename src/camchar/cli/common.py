@@ -7,6 +7,7 @@ input error. Commands are thin: parse, call one library function, print a short 
 from __future__ import annotations
 
 import functools
+import os
 import json
 import sys
 import traceback
@@ -39,6 +40,9 @@ class _State:
 state = _State()
 console = Console(highlight=False, soft_wrap=True)
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+if not console.is_terminal and "COLUMNS" not in os.environ:
+    # Piped or captured output: rich would squeeze tables to 80 columns and elide numbers.
+    console.width = 160
 
 
 def info(message: str) -> None:
