@@ -65,7 +65,10 @@ def test_cli_on_csv_writes_calibration_and_model_files(tmp_path, data):
     for name, m in d["models"].items():
         for fn in m["files"].values():
             assert (out / fn).is_file()
-    assert (out / "poly3.imagecal.txt").is_file()
+    assert (out / "poly3.imagecal.txt").is_file() and (out / "heikkila.poly1.imagecal.txt").is_file()
+    ap = h["imagecal_approximation"]
+    assert [a["order"] for a in ap] == [3, 1] and ap[0]["rms_px"] < ap[1]["rms_px"]
+    assert "imagecal approximation heikkila: order 3 max" in r.output
     # no overwrite without --force, then --force works
     r2 = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila", "--no-cv"])
     assert r2.exit_code == 2 and "--force" in r2.output
@@ -104,13 +107,25 @@ def test_bad_inputs_exit_2_and_write_nothing(tmp_path, data):
     _fails([str(_csv(tmp_path / "few.csv", few))], tmp_path, "at least 3")
     det = _detections(tmp_path / "d.json", data)
     _fails([str(det), "--cols", "7", "--rows", "6", "--spacing", "0.026"], tmp_path, "9x6", "7x6")
-    sizes = [(640, 480)] * 7 + [(480, 640)]
+    sizes = [(640, 480)] * 4 + [(480, 640)] * 4
     mixed = _detections(tmp_path / "mixed.json", data, sizes=sizes)
-    _fails([str(mixed)], tmp_path, "different image sizes", "480x640")
+    _fails([str(mixed)], tmp_path, "different image sizes", "480x640", "majority")
     _fails([str(tmp_path / "nope.csv")], tmp_path, "nope.csv")
     (tmp_path / "bad.csv").write_text("view,point,x_m,y_m,z_m,col,row\na,0,0,0,0,1,oops\n")
     _fails([str(tmp_path / "bad.csv"), "--image-size", "640x480"], tmp_path, "bad.csv:2:", "not a number")
     _fails([str(_csv(tmp_path / "m.csv", data)), "--models", "heikkila,nosuch"], tmp_path, "nosuch")
+
+
+def test_minority_of_rotated_views_is_left_out_with_exit_1(tmp_path, data):
+    sizes = [(640, 480)] * 7 + [(480, 640)]
+    src = _detections(tmp_path / "mixed.json", data, sizes=sizes)
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila", "--no-cv", "--json"])
+    assert r.exit_code == 1, r.output
+    rej = {x["image"]: x["reason"] for x in json.loads(r.stdout)["data"]["rejected"]}
+    assert rej["img07.png"].startswith("wrong-size") and "480x640" in rej["img07.png"]
+    d = json.loads((out / "calibration.json").read_text())
+    assert d["data"]["n_views_used"] == 7 and d["image_size"] == [640, 480]
 
 
 def test_degenerate_geometry_is_reported(tmp_path):

@@ -107,23 +107,36 @@ def from_detections(dets, source: str = "") -> tuple[CalibData, list[dict]]:
     """Usable views of a :class:`~camchar.detect.DetectionSet` as :class:`CalibData`.
 
     Returns the data and the views left out ``[{image, reason}]``. Views of another image size
-    than the set's are an error (mixed cameras or rotated photos), naming the images.
+    than the majority (rotated photos, another camera) are left out as ``wrong-size``; when no
+    size has a majority it is an error naming the images.
     """
     rejected = []
     sizes = {}
     for v in dets.views:
         if v.usable and v.image_size:
             sizes.setdefault(tuple(v.image_size), []).append(v.image)
+    odd = set()
     if len(sizes) > 1:
+        counts = sorted(((len(n), s) for s, n in sizes.items()), reverse=True)
         txt = "; ".join(f"{s[0]}x{s[1]}: {', '.join(names[:3])}{' ...' if len(names) > 3 else ''}"
                         for s, names in sizes.items())
-        raise InputError(f"views have different image sizes ({txt}); calibrate one camera and orientation "
-                         "at a time (remove or rotate the odd images)", source or None)
+        if counts[0][0] == counts[1][0]:
+            raise InputError(f"views have different image sizes and none is the majority ({txt}); calibrate one "
+                             "camera and orientation at a time (remove or rotate the odd images)", source or None)
+        major = counts[0][1]
+        odd = {s for s in sizes if s != major}
     image_size = dets.image_size or (next(iter(sizes)) if sizes else None)
+    if odd:
+        image_size = major
     views, pids, obj, px, names = [], [], [], [], []
     for v in dets.views:
         if not v.usable:
-            rejected.append({"image": v.image, "reason": v.reason or v.status})
+            why = v.reason or v.status
+            rejected.append({"image": v.image, "reason": f"wrong-size: {why}" if v.status == "wrong-size" else why})
+            continue
+        if v.image_size and tuple(v.image_size) in odd:
+            rejected.append({"image": v.image, "reason": f"wrong-size: image is {v.image_size[0]}x{v.image_size[1]}, "
+                             f"the majority of views are {major[0]}x{major[1]} (rotated photo or another camera?)"})
             continue
         k = len(names)
         names.append(v.image)

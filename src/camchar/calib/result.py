@@ -34,7 +34,12 @@ A :class:`CalibrationResult` holds the fits of one calibration run and writes
           "cv_rms_px": 0.21 | null,                  # leave-views-out: per-point RMS on held-out views
           "cv_folds": 5,
           "fov_deg": {"horizontal": .., "vertical": .., "diagonal": ..},
-          "files": {"imagecal": "heikkila.imagecal.txt", ...},
+          "files": {"imagecal": "heikkila.imagecal.txt", "imagecal_poly1": "heikkila.poly1.imagecal.txt",
+                    "opencv": .., "mrcal": .., "ros": ..},   # written by camchar.calib.export
+          "imagecal_approximation": [                # null for polynomial models (written exactly)
+              {"order": 3, "file": "heikkila.imagecal.txt", "n_samples": 27936,
+               "max_px": 0.9, "rms_px": 0.2, "max_mrad": 1.1, "rms_mrad": 0.12},
+              {"order": 1, "file": "heikkila.poly1.imagecal.txt", ...}],
           "fit_time_s": 0.08,
           "extra": {...}                             # method specifics: Heikkilä step 4, mrcal grid ...
         }, ...
@@ -114,6 +119,7 @@ class FitResult:
     fit_time_s: float = 0.0
     files: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+    imagecal_approximation: list | None = None
 
     @property
     def param_std(self) -> np.ndarray:
@@ -177,6 +183,7 @@ class FitResult:
             "cv_folds": self.cv_folds,
             "fov_deg": {k: _f(v) for k, v in self.model.field_of_view_deg().items()},
             "files": dict(self.files),
+            "imagecal_approximation": self.imagecal_approximation,
             "fit_time_s": float(self.fit_time_s),
             "extra": self.extra,
         }

@@ -20,7 +20,6 @@ from camchar.errors import InputError
 from camchar.io.atomic import check_writable
 
 _IMAGE_EXT = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm"}
-_EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
 
 
 def _image_paths(inputs: list[str]) -> list[Path]:
@@ -50,7 +49,7 @@ def _parse_size(s: str | None):
     return w, h
 
 
-def _board(pattern, cols, rows, spacing):
+def _board(pattern, cols, rows, spacing, dot_diameter=None, marker_size=None, dictionary=None):
     from camchar.targets import Board
 
     given = [v is not None for v in (pattern, cols, rows, spacing)]
@@ -58,7 +57,8 @@ def _board(pattern, cols, rows, spacing):
         return None
     if not all(given[1:]):
         raise InputError("give the board completely: --cols, --rows and --spacing (and --pattern)")
-    return Board(pattern or "chessboard", int(cols), int(rows), float(spacing))
+    return Board(pattern or "chessboard", int(cols), int(rows), float(spacing), dot_diameter_m=dot_diameter,
+                 marker_size_m=marker_size, dictionary=dictionary or "DICT_6X6_250")
 
 
 def _load(inputs, board, image_size, workers):
@@ -92,30 +92,13 @@ def _load(inputs, board, image_size, workers):
     except ImportError:
         raise InputError("image detection is not available in this build; run 'camchar detect' or pass a "
                          "detections .json") from None
-    dets = detect_images(paths, board, workers=workers)
+    from camchar.cli.common import progress
+
+    dets = detect_images(paths, board, workers=workers,
+                         progress=lambda it: progress(it, total=len(paths), description="detecting"))
     data, rejected = from_detections(dets, str(inputs[0]))
     data.meta["source"] = ", ".join(inputs)
     return data, rejected, dets
-
-
-def _export(res, out: Path, force: bool) -> list[str]:
-    """Write each model in every format it can be expressed in; return messages for skipped ones."""
-    msgs = []
-    try:
-        from camchar.calib.formats import FORMATS_FOR_MODEL, output_name, write_model
-    except ImportError as e:
-        return [f"model files not written: the formats module is unavailable ({e}); calibration.json has them"]
-    for name, fr in res.fits.items():
-        for fmt in FORMATS_FOR_MODEL(fr.model):
-            if fmt not in _EXPORT_FORMATS:
-                continue
-            fn = output_name(name, fmt)
-            try:
-                write_model(out / fn, fr.model, fmt, force=force)
-                fr.files[fmt] = fn
-            except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
-                msgs.append(f"{name}: {fmt} not written ({e})")
-    return msgs
 
 
 def register(app: typer.Typer) -> None:
@@ -128,6 +111,11 @@ def register(app: typer.Typer) -> None:
         cols: Optional[int] = typer.Option(None, help="Features per row (inner corners for a chessboard)."),
         rows: Optional[int] = typer.Option(None, help="Features per column."),
         spacing: Optional[float] = typer.Option(None, help="Square size / dot pitch in metres."),
+        dot_diameter: Optional[float] = typer.Option(None, "--dot-diameter",
+                                                     help="Dot diameter (m) for dots/acircles; default spacing/2. "
+                                                     "Used by Heikkilä's step 3 (ellipse-centroid correction)."),
+        marker_size: Optional[float] = typer.Option(None, "--marker-size", help="ChArUco marker side (m)."),
+        dictionary: Optional[str] = typer.Option(None, "--dictionary", help="ChArUco dictionary (DICT_6X6_250)."),
         models: Optional[str] = typer.Option(None, help="Comma list of heikkila, poly1, poly3, polyN, opencv5, "
                                              "opencv8, fisheye, mrcal-opencv8, mrcal-splined, or 'all'."),
         order: Optional[int] = typer.Option(None, help="Also fit a polynomial angle model of this order (e.g. 5)."),
@@ -139,10 +127,11 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Calibrate a camera: every requested model, with uncertainties, diagnostics and export files."""
         from camchar.calib.calibrate import calibrate, parse_models
+        from camchar.calib.export import export_models
         from camchar.detect import save_detections
 
         names = parse_models(models, order)
-        board = _board(pattern, cols, rows, spacing)
+        board = _board(pattern, cols, rows, spacing, dot_diameter, marker_size, dictionary)
         cal_path, det_path = out / "calibration.json", out / "detections.json"
         check_writable(cal_path, force)
         check_writable(det_path, force)
@@ -150,17 +139,17 @@ def register(app: typer.Typer) -> None:
         res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
                         n_views_total=(len(dets.views) if dets is not None else None),
                         on_model=(lambda n: None) if state.quiet else (lambda n: None))
-        out.mkdir(parents=True, exist_ok=True)
+        files = export_models(res, out, force=force)  # checks every target before writing any
         if dets is not None:
             save_detections(det_path, dets, force=True)
-        msgs = _export(res, out, force)
-        res.warnings += msgs
         res.save(cal_path, force=True)
         partial = bool(res.data_summary["rejected"]) or len(res.fits) < len(names)
         if json_out:
             print_json({"out": str(out), "recommended": res.recommended, "comparison": res.comparison,
                         "data": {k: v for k, v in res.data_summary.items()}, "warnings": res.warnings,
-                        "files": {n: f.files for n, f in res.fits.items()}})
+                        "files": files,
+                        "imagecal_approximation": {n: f.imagecal_approximation for n, f in res.fits.items()
+                                                   if f.imagecal_approximation}})
         else:
             _print_summary(res, out)
         raise typer.Exit(EXIT_PARTIAL if partial else EXIT_OK)
@@ -186,6 +175,10 @@ def _print_summary(res, out: Path) -> None:
                   f"{fov['horizontal']:.1f}/{fov['vertical']:.1f}/{fov['diagonal']:.1f}")
     if not state.quiet:
         console.print(t)
+    from camchar.calib.export import approximation_lines
+
+    for line in approximation_lines(res):
+        info(f"imagecal approximation {line}")
     if res.recommended:
         info(f"recommended: {res.recommended['model']} - {res.recommended['reason']}")
     for n, f in res.fits.items():
