@@ -43,8 +43,9 @@ def test_export_writes_all_formats_and_records_the_approximation(tmp_path, resul
     # the central model's approximations: order 3 and order 1, errors equal to an independent fit's
     ap = {a["order"]: a for a in result.fits["heikkila"].imagecal_approximation}
     assert set(ap) == {1, 3} and ap[3]["file"] == "heikkila.imagecal.txt"
-    _, err3 = fit_polyangle(h, 3)
-    _, err1 = fit_polyangle(h, 1)
+    _, err3 = fit_polyangle(h, 3, step_px=8.0)
+    _, err1 = fit_polyangle(h, 1, step_px=8.0)
+    assert err3["max_px"] == pytest.approx(fit_polyangle(h, 3, step_px=4.0)[1]["max_px"], rel=0.05)
     assert ap[3]["max_px"] == pytest.approx(err3["max_px"], rel=1e-9)
     assert ap[1]["rms_mrad"] == pytest.approx(err1["rms_mrad"], rel=1e-9)
     assert ap[1]["max_px"] > 5 * ap[3]["max_px"]  # the first order cannot hold k1 = -0.2

@@ -62,6 +62,10 @@ __all__ = ["export_models", "EXPORT_FORMATS", "POLY1_KEY", "approximation_lines"
 #: Formats written per model, in this order (``json`` is left out: calibration.json has the models).
 EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
 
+#: Grid spacing (px) of the rays an imagecal approximation is fitted to and checked on (the grid
+#: includes the last row and column, so the image corners are always checked).
+IMAGECAL_STEP_PX = 8.0
+
 #: Key (in the returned dict and in ``files``) of the first-order imagecal of a central model.
 POLY1_KEY = "imagecal_poly1"
 
@@ -77,8 +81,9 @@ def _plan(result, formats):
             if fmt not in can:
                 continue
             if fmt == "imagecal" and not isinstance(fr.model, PolyAngle):
-                plan.append((name, "imagecal", fmt, output_name(name, fmt), {"order": 3}))
-                plan.append((name, POLY1_KEY, fmt, f"{name}.poly1.imagecal.txt", {"order": 1}))
+                kw = {"step_px": IMAGECAL_STEP_PX}
+                plan.append((name, "imagecal", fmt, output_name(name, fmt), {"order": 3, **kw}))
+                plan.append((name, POLY1_KEY, fmt, f"{name}.poly1.imagecal.txt", {"order": 1, **kw}))
             else:
                 plan.append((name, fmt, fmt, output_name(name, fmt), {}))
     return plan

@@ -61,16 +61,21 @@ def monomial_exponents(n_terms: int) -> np.ndarray:
 
 
 def _monomials(uv: np.ndarray, exps: np.ndarray, deriv: bool = False):
-    u = uv[:, 0:1]
-    v = uv[:, 1:2]
-    i = exps[None, :, 0]
-    j = exps[None, :, 1]
-    m = u**i * v**j
+    # Powers by repeated multiplication (much faster than broadcasting ``**`` over N x M).
+    n = uv.shape[0]
+    d = int(exps.max()) if exps.size else 0
+    up = np.empty((n, d + 1))
+    vp = np.empty((n, d + 1))
+    up[:, 0] = vp[:, 0] = 1.0
+    for k in range(1, d + 1):
+        up[:, k] = up[:, k - 1] * uv[:, 0]
+        vp[:, k] = vp[:, k - 1] * uv[:, 1]
+    i, j = exps[:, 0], exps[:, 1]
+    m = up[:, i] * vp[:, j]
     if not deriv:
         return m
-    with np.errstate(divide="ignore", invalid="ignore"):
-        du = np.where(i > 0, i * u ** np.maximum(i - 1, 0) * v**j, 0.0)
-        dv = np.where(j > 0, j * u**i * v ** np.maximum(j - 1, 0), 0.0)
+    du = i * up[:, np.maximum(i - 1, 0)] * vp[:, j]
+    dv = j * up[:, i] * vp[:, np.maximum(j - 1, 0)]
     return m, du, dv
 
 
