@@ -99,26 +99,36 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
     rmax = float(np.max(rad)) if n else 0.0
     if n == 0:
         return c0.copy()
-    coef = ndimage.spline_filter(np.asarray(image, dtype=np.float64), order=3)
     r = int(np.ceil(rmax))
+    # spline coefficients of the board's bounding box only (the filter is the main cost)
+    img = np.asarray(image)
+    pad = r + 4
+    x0 = int(max(0, np.floor(c0[:, 0].min()) - pad))
+    y0 = int(max(0, np.floor(c0[:, 1].min()) - pad))
+    x1 = int(min(img.shape[1], np.ceil(c0[:, 0].max()) + pad + 1))
+    y1 = int(min(img.shape[0], np.ceil(c0[:, 1].max()) + pad + 1))
+    coef = ndimage.spline_filter(img[y0:y1, x0:x1].astype(np.float64), order=3)
+    origin = np.array([x0, y0], dtype=float)
     dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
     half = (dy > 0) | ((dy == 0) & (dx > 0))  # each pair (d, -d) once
     d = np.stack([dx[half], dy[half]], -1).astype(float)
     dist2 = (d**2).sum(1)
     wgt = np.where(dist2[None, :] <= rad[:, None] ** 2,
                    np.exp(-dist2[None, :] / (2 * (rad[:, None] / 1.5) ** 2)), 0.0)
-    c = c0.copy()
+    c = c0 - origin
     h = 0.05
     ex, ey = np.array([h, 0.0]), np.array([0.0, h])
     ok = np.ones(n, bool)
-    for _ in range(iters):
+    for it in range(iters):
         P = c[:, None, :] + d[None]
         Q = c[:, None, :] - d[None]
         res = _interp(coef, P) - _interp(coef, Q)
-        J = np.empty(res.shape + (2,))
-        for k, e in enumerate((ex, ey)):
-            J[..., k] = ((_interp(coef, P + e) - _interp(coef, Q + e)) - (_interp(coef, P - e) - _interp(coef, Q - e))) / (2 * h)
-        A = np.einsum("nm,nmi,nmj->nij", wgt, J, J)
+        if it < 2:  # Jacobian by central differences; kept fixed once near the solution
+            J = np.empty(res.shape + (2,))
+            for k, e in enumerate((ex, ey)):
+                J[..., k] = ((_interp(coef, P + e) - _interp(coef, Q + e))
+                             - (_interp(coef, P - e) - _interp(coef, Q - e))) / (2 * h)
+            A = np.einsum("nm,nmi,nmj->nij", wgt, J, J)
         b = np.einsum("nm,nmi,nm->ni", wgt, J, res)
         det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
         good = np.abs(det) > 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2))) ** 2
@@ -130,6 +140,7 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
         c = c - step
         if np.abs(step).max() < 1e-4:
             break
+    c = c + origin
     bad = ~ok | (np.linalg.norm(c - c0, axis=1) > 1.5) | ~np.all(np.isfinite(c), axis=1)
     c[bad] = c0[bad]
     return c
