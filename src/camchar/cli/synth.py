@@ -37,6 +37,8 @@ def calib(
     vignetting: float = typer.Option(0.5, "--vignetting", help="Fraction of cos^4 fall-off (0-1)."),
     jpeg: Optional[int] = typer.Option(None, "--jpeg", help="Pass images through JPEG at this quality."),
     interlace: bool = typer.Option(False, "--interlace", help="PAL interlace: odd field shifted."),
+    interlace_mode: str = typer.Option("fields", "--interlace-mode",
+                                       help="fields (combed) or blend (rows averaged, as a deinterlacer)."),
     interlace_shift: float = typer.Option(0.5, "--interlace-shift", help="Odd-field shift (px)."),
     rgb: bool = typer.Option(False, "--rgb", help="Colour (3-channel) images."),
     partial: bool = typer.Option(False, "--partial", help="Include views cut by the image edge."),
@@ -56,7 +58,7 @@ def calib(
                   dictionary=dictionary)
     cam = preset_camera(camera)
     settings = RenderSettings(blur_px=blur_px, noise_dn=noise_dn, vignetting=vignetting, jpeg_quality=jpeg,
-                              interlace="fields" if interlace else None, interlace_shift_px=interlace_shift, rgb=rgb)
+                              interlace=interlace_mode if interlace else None, interlace_shift_px=interlace_shift, rgb=rgb)
     truth = render_calibration_set(
         cam, board, views, seed, out, settings=settings, supersample=supersample, partial=partial,
         max_tilt_deg=max_tilt, image_format=image_format, force=force,
