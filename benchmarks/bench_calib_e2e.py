@@ -76,6 +76,27 @@ def camchar_library(paths, out: Path, cv: bool):
     return res, t, time.perf_counter() - t0
 
 
+def detector_cost(paths, n=6):
+    """Per-image cost (one thread) of plain SB, of SB with camchar's flags, and of camchar's detector."""
+    from camchar.detect.chessboard import SB_FLAGS, detect_chessboard
+
+    nt = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    ims = [cv2.imread(str(p), cv2.IMREAD_GRAYSCALE) for p in paths[:n]]
+    out = {}
+    for label, f in (("plain SB (flags 0)", lambda g: cv2.findChessboardCornersSB(g, (9, 6))),
+                     ("SB EXHAUSTIVE|ACCURACY|NORMALIZE (camchar's)", lambda g: cv2.findChessboardCornersSB(
+                         g, (9, 6), flags=SB_FLAGS)),
+                     ("camchar detect_chessboard (SB + symmetry refinement + ordering)",
+                      lambda g: detect_chessboard(g, 9, 6))):
+        t0 = time.perf_counter()
+        for g in ims:
+            f(g)
+        out[label] = (time.perf_counter() - t0) / len(ims)
+    cv2.setNumThreads(nt)
+    return out
+
+
 def cli_subprocess(folder: Path, out: Path, extra=()):
     exe = Path(sys.executable).with_name("camchar")
     cmd = [str(exe) if exe.exists() else sys.executable, *([] if exe.exists() else ["-m", "camchar.cli"]),
@@ -121,6 +142,9 @@ def main():
         print(f"    opencv5 fx {o5[0]:.1f} cx {o5[2]:.1f} cy {o5[3]:.1f}; RMS/pt {res.fits['opencv5'].rms_per_point_px:.3f} "
               f"px; {res.data_summary['n_views_used']} views")
 
+    print("== where detection time goes (per image, one thread):")
+    for k, v in detector_cost(paths).items():
+        print(f"    {k}: {v * 1e3:.0f} ms")
     for extra, label in (((), "default (with cross-validation)"), (("--no-cv",), "--no-cv")):
         dt, code = cli_subprocess(folder, base / "cli", extra)
         print(f"== camchar calibrate as a subprocess, {label}: {dt:.2f} s (incl. interpreter start and imports), "

@@ -48,7 +48,8 @@ from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
 from camchar.calib.result import CalibrationResult, FitResult
 from camchar.errors import InputError
 
-__all__ = ["calibrate", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "parse_models", "finish_fit"]
+__all__ = ["calibrate", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "parse_models", "finish_fit",
+           "screening_model"]
 
 DEFAULT_MODELS = ("heikkila", "poly1", "poly3", "opencv5")
 ALL_MODELS = ("heikkila", "poly1", "poly3", "opencv5", "opencv8", "fisheye", "mrcal-opencv8", "mrcal-splined")
@@ -222,6 +223,30 @@ def _recommend(fits: dict[str, FitResult]) -> dict | None:
             f"among models within 5 % of the best, with the fewest parameters ({int(fits[pick].free.sum())})"}
 
 
+#: Models that mean "a wide-angle lens": when one is requested, outliers are screened with
+#: the fisheye model instead of Heikkilä's pinhole.
+WIDE_MODELS = ("fisheye", "mrcal-splined")
+
+
+def screening_model(models) -> str:
+    """The model whose residuals decide the outliers: ``fisheye`` for wide-angle requests, else ``heikkila``.
+
+    Examples
+    --------
+    >>> screening_model(["heikkila", "poly3"]), screening_model(["heikkila", "mrcal-splined"])
+    ('heikkila', 'fisheye')
+    """
+    return "fisheye" if any(m in WIDE_MODELS for m in models) else "heikkila"
+
+
+def _screen_fit(name, heik: Fitted, opts, previous: Fitted | None = None) -> Fitted:
+    start = (heik.model, heik.poses) if previous is None else (previous.model, heik.poses)
+    try:
+        return _fitter(name)(heik.data, start, opts)
+    except InputError:
+        return heik  # the screening model failed: fall back to Heikkilä's residuals
+
+
 def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
               cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
               on_model: Callable[[str], None] | None = None) -> CalibrationResult:
@@ -267,24 +292,29 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
     heik = calibrate_heikkila1997(data, start=start)
     if not np.all(np.isfinite(heik.model.params)):
         raise InputError("degenerate geometry: the fit did not converge", src)
-    # Robust screening: points far beyond the residual spread of Heikkilä's fit.
+    # Robust screening: points far beyond the residual spread of a screening fit - Heikkilä's,
+    # or for a wide-angle request OpenCV's fisheye model (a pinhole fit of a fisheye lens would
+    # drop the informative edge points as outliers).
+    screen = screening_model(models)
+    scr = heik if screen == "heikkila" else _screen_fit(screen, heik, opts)
     outliers = []
     for _ in range(2):
-        rpx, _ = _residuals(heik)
+        rpx, _ = _residuals(scr)
         bad, sigma, norm = _robust_outliers(rpx)
         if not bad.any():
             break
-        d = heik.data
+        d = scr.data
         for i in np.flatnonzero(bad):
             outliers.append({"view": d.view_names[d.view[i]], "point": int(d.point[i]),
                              "residual_px": float(norm[i]),
                              "reason": f"residual {norm[i]:.2f} px > {OUTLIER_K:g} x robust sigma {sigma:.3f} px "
-                                       "(median absolute residual) in the Heikkilä screening fit"})
+                                       f"(median absolute residual) in the {screen} screening fit"})
         keep = ~bad
         data = data.select(keep)
         start = (start[0], heik.poses, start[2])
         opts["closed_form"] = start
         heik = calibrate_heikkila1997(data, start=start)
+        scr = heik if screen == "heikkila" else _screen_fit(screen, heik, opts, scr)
     heik_time = time.perf_counter() - t0
     _, _, cond = covariance(heik.model, heik.poses, heik.data, "pixel", heik.free)
     if not np.isfinite(cond) or cond > 1e16:
@@ -293,6 +323,7 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
     res = CalibrationResult(data.image_size, data.meta.get("board"), {
         "source": src or "", "n_views_total": int(n_total), "n_views_used": int(data.n_views),
         "n_points_used": int(data.n_points), "rejected": rejected, "n_outliers": len(outliers),
+        "screening_model": screen,
     })
     for name in models:
         if on_model:
@@ -301,6 +332,8 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
         try:
             if name == "heikkila":
                 fitted, t1 = heik, time.perf_counter() - heik_time
+            elif name == screen and scr is not heik:
+                fitted = scr  # the screening fit is this model's fit on the screened data
             else:
                 fitted = _fitter(name)(heik.data if name != "heikkila" else data, (heik.model, heik.poses), opts)
             fr = finish_fit(name, fitted, t1, opts, outliers, cross_validate)

@@ -69,7 +69,7 @@ def observability_warnings(model, poses, data, cov, corr, min_tilt_deg: float = 
         C = np.asarray(corr, float)
         n = C.shape[0]
         pairs = [(names[i], names[j], C[i, j]) for i in range(n) for j in range(i + 1, n)
-                 if np.isfinite(C[i, j]) and abs(C[i, j]) > 0.995]
+                 if np.isfinite(C[i, j]) and 0.995 < abs(C[i, j]) <= 1 + 1e-6]  # |c| > 1: singular, not a correlation
         if pairs:
             txt = ", ".join(f"{a}/{b} {c:+.3f}" for a, b, c in pairs[:6])
             out.append(f"parameters nearly interchangeable (|correlation| > 0.995): {txt}")
