@@ -27,16 +27,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
-
 from camchar.errors import OutputExistsError
 from camchar.io.atomic import atomic_write_json
 from camchar.reports.results import Skipped
 
 __all__ = ["DemoOutcome", "run_demo", "STEPS", "MISSION"]
 
-#: The demo mission for ``led choose``.
-MISSION = {"altitude_km": 1.0, "range_m": 50.0, "background": "day"}
+#: The demo mission for ``led choose``: a follower 50 m behind its leader at 1 km under an overcast
+#: sky (against a sunlit 8000 cd/m^2 day sky the eyecam saturates and sees no LED at all).
+MISSION = {"altitude_km": 1.0, "range_m": 50.0, "background": "overcast"}
 
 
 @dataclass
@@ -47,121 +46,113 @@ class DemoOutcome:
     timings_s: dict[str, float] = field(default_factory=dict)
 
 
-class _Unavailable(Exception):
-    """A library piece the step needs is not in this build."""
-
-
-def _need(module: str, *names: str):
-    import importlib
-
-    try:
-        mod = importlib.import_module(module)
-    except ImportError as e:
-        raise _Unavailable(f"{module} cannot be imported ({e})") from None
-    missing = [n for n in names if not hasattr(mod, n)]
-    if missing:
-        raise _Unavailable(f"{module} has no {', '.join(missing)}")
-    return [getattr(mod, n) for n in names]
-
-
 # --- steps ----------------------------------------------------------------------------------
-_BOARDS = {"chessboard": ("chessboard", 9, 6, 0.026), "dots": ("dots", 7, 5, 0.03)}
-_EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
+#: Calibration sets: output folder -> (board, seed offset). The dot grid is OpenCV's asymmetric
+#: circle grid: a symmetric dot grid reads the same after a half turn, and one flipped view
+#: poisons a fit (camchar.detect cannot always tell); the asymmetric layout has no such twin.
+CALIB_SETS = {
+    "calibration": (("chessboard", 9, 6, 0.026), 1),
+    "calibration-dots": (("acircles", 4, 11, 0.02), 2),
+}
+#: Models fitted to each set (mrcal-splined adds the mrcal projection-uncertainty map).
+CALIB_MODELS = ("heikkila", "poly1", "poly3", "opencv5", "mrcal-splined")
 
-
-def _export_models(res, out: Path) -> None:
-    """Each fitted model in every format it can be expressed in (as ``camchar calibrate`` does)."""
-    try:
-        from camchar.calib.formats import FORMATS_FOR_MODEL, output_name, write_model
-    except ImportError as e:
-        res.warnings.append(f"model files not written: camchar.calib.formats unavailable ({e})")
-        return
-    for name, fr in res.fits.items():
-        for fmt in FORMATS_FOR_MODEL(fr.model):
-            if fmt not in _EXPORT_FORMATS:
-                continue
-            fn = output_name(name, fmt)
-            try:
-                write_model(out / fn, fr.model, fmt, force=True)
-                fr.files[fmt] = fn
-            except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
-                res.warnings.append(f"{name}: {fmt} not written ({e})")
-
-
-def _calibration(out: Path, pattern: str, quick: bool, seed: int, notes: list[Skipped]) -> None:
-    (calibrate,) = _need("camchar.calib.calibrate", "calibrate")
-    (preset_camera,) = _need("camchar.synth.cameras", "preset_camera")
+def _calibration(out: Path, name: str, quick: bool, seed: int, log) -> None:
+    """Render the set to images, detect the board (2 workers), calibrate from the detections."""
+    from camchar.calib.calibrate import calibrate
+    from camchar.calib.export import export_models
     from camchar.calib.inputs import from_detections
+    from camchar.detect import detect_images
+    from camchar.detect.result import save_detections
+    from camchar.synth import preset_camera, render_calibration_set
     from camchar.targets import Board
 
-    board = Board(*_BOARDS[pattern])
+    spec, offset = CALIB_SETS[name]
+    board = Board(*spec)
     n = 8 if quick else 16
     cam = preset_camera("eyecam")
-    try:
-        (render_calibration_set,) = _need("camchar.synth", "render_calibration_set")
-        (detect_images,) = _need("camchar.detect", "detect_images")
-    except _Unavailable as e:
-        # Honest fallback: feature positions projected through the eyecam preset with 0.2 px
-        # noise stand in for rendered and detected images; the report says so.
-        notes.append(Skipped(f"{out.name} images and detection",
-                             f"not run ({e}); calibrated from synthetic feature positions (eyecam preset, "
-                             "0.2 px noise) instead of rendered images"))
-        data = _synthetic_observations(cam, board, n, seed)
-        res = calibrate(data, ("heikkila", "poly1", "poly3", "opencv5"), cross_validate=not quick)
-    else:
-        from camchar.detect.result import save_detections
-
-        images = out / "images"
-        render_calibration_set(cam, board, n, seed, images, force=True)
-        dets = detect_images(sorted(images.glob("*.png")), board)
-        save_detections(out / "detections.json", dets, force=True)
-        data, rejected = from_detections(dets, str(images))
-        data.meta["source"] = f"{len(dets.views)} synthetic eyecam images ({pattern}), camchar demo"
-        res = calibrate(data, ("heikkila", "poly1", "poly3", "opencv5"), rejected=rejected,
-                        n_views_total=len(dets.views), cross_validate=not quick)
-    _export_models(res, out)
-    res.save(out / "calibration.json", force=True)
-
-
-def _synthetic_observations(cam, board, n: int, seed: int):
-    from camchar.calib.bundle import synthetic_data
-    from camchar.synth.poses import sample_poses
-
-    poses = sample_poses(cam, board, n, seed=seed)
-    P = np.array([[*p.rvec, *p.tvec] for p in poses], dtype=float)
-    data = synthetic_data(cam, board, P, noise_px=0.2, seed=seed,
-                          names=[f"synthetic-{board.pattern}-{i:02d}" for i in range(len(poses))])
-    data.meta["board"] = board
-    data.meta["source"] = f"{len(poses)} synthetic {board.pattern} views (projected points, no images)"
-    return data
-
-
-def _colour(out: Path, quick: bool, seed: int, notes: list) -> None:
-    (write_experiment2,) = _need("camchar.synth.led_scene", "write_experiment2")
-    (analyse,) = _need("camchar.colour", "analyse_manifest")
     images = out / "images"
-    truth = write_experiment2(images, camera="eyecam", seed=seed, force=True)
-    analyse(truth["manifest"], out, force=True)
+    t0 = time.perf_counter()
+    render_calibration_set(cam, board, n, seed + offset, images, force=True)
+    t1 = time.perf_counter()
+    dets = detect_images(sorted(images.glob("*.png")), board, workers=2)
+    # image paths relative to the calibration folder, so the results folder can be moved
+    for v in dets.views:
+        v.image = str(Path(v.image).resolve().relative_to(out.resolve()))
+    save_detections(out / "detections.json", dets, force=True)
+    t2 = time.perf_counter()
+    data, rejected = from_detections(dets, "detections.json")
+    data.meta["source"] = (f"{len(dets.views)} rendered images of a {board.pattern} {board.cols} x {board.rows} "
+                           f"board through the synthetic eyecam (camchar demo, seed {seed + offset}), "
+                           "detected by camchar.detect")
+    models = CALIB_MODELS if not quick else CALIB_MODELS[:4]
+    res = calibrate(data, models, rejected=rejected, n_views_total=len(dets.views), cross_validate=not quick)
+    export_models(res, out, force=True)  # every format each model can be written in, as camchar calibrate
+    res.save(out / "calibration.json", force=True)
+    log(f"  {name}: rendered {n} views in {t1 - t0:.1f} s, detected in {t2 - t1:.1f} s, "
+        f"fitted {len(res.fits)} models in {time.perf_counter() - t2:.1f} s")
 
 
-def _visibility(out: Path, quick: bool, seed: int, notes: list) -> None:
-    (visibility_report, write_visibility) = _need("camchar.atmosphere.visibility", "visibility_report",
-                                                  "write_visibility")
-    (get_camera, get_background, camera_from_calibration) = _need(
-        "camchar.atmosphere.observer", "get_camera", "get_background", "camera_from_calibration")
+#: Colour presets of camchar.synth.led_scene rendered for Experiment 2.
+COLOUR_CAMERAS = ("eyecam", "consumer")
+
+
+def _colour(out: Path, quick: bool, seed: int, log) -> None:
+    """Experiment-2 LED images for both camera presets, one manifest, one ``colour.json``."""
+    from dataclasses import replace
+
+    from camchar.colour import analyse, read_manifest, write_manifest
+    from camchar.synth.led_scene import write_experiment2
+
+    images = out / "images"
+    regions = []
+    for cam in COLOUR_CAMERAS:
+        write_experiment2(images / cam, camera=cam, seed=seed, force=True)
+        regions += [replace(r, image=f"{cam}/{r.image}") for r in read_manifest(images / cam / "manifest.csv")]
+    manifest = images / "manifest.csv"
+    write_manifest(manifest, regions, force=True, comments=[
+        "camchar demo: Experiment 2 rendered for the camera presets " + ", ".join(COLOUR_CAMERAS)])
+    analyse(manifest, out, force=True, plot_formats=("png",))
+
+
+def _camera_model_file(cal_dir: Path) -> Path | None:
+    """The recommended model of the demo's chessboard calibration, as a file ``led choose`` reads."""
+    import json
+
+    f = cal_dir / "calibration.json"
+    if not f.is_file():
+        return None
+    cal = json.loads(f.read_text())
+    rec = (cal.get("recommended") or {}).get("model")
+    files = ((cal.get("models") or {}).get(rec) or {}).get("files") or {}
+    for fmt in ("mrcal", "opencv", "ros"):
+        if files.get(fmt) and (cal_dir / files[fmt]).is_file():
+            return cal_dir / files[fmt]
+    return None
+
+
+def _visibility(out: Path, quick: bool, seed: int, log) -> None:
+    """LED choice for :data:`MISSION` with the angle per pixel of the demo's own calibration."""
+    from camchar.atmosphere.observer import camera_from_calibration, get_background, get_camera
+    from camchar.atmosphere.visibility import visibility_report, write_visibility
+
     cam = get_camera("eyecam")
-    model = out.parent / "calibration" / "heikkila.cameramodel"
-    if model.is_file():  # this camera's angle per pixel, from the demo's own calibration
-        cam = camera_from_calibration(cam, model)
+    model = _camera_model_file(out.parent / "calibration")
+    if model is None:
+        raise RuntimeError("no calibrated camera model in calibration/ (the calibration step failed), "
+                           "so the angle per pixel would not be this camera's")
+    cam = camera_from_calibration(cam, model)
+    log(f"  visibility: angle per pixel {cam.ifov_rad[0] * 1e3:.3f} x {cam.ifov_rad[1] * 1e3:.3f} mrad "
+        f"from {model.name}")
     bg = get_background(MISSION["background"])
     report = visibility_report(MISSION["altitude_km"], MISSION["range_m"], cam, bg)
     write_visibility(out, report, force=True)
 
 
-#: Demo steps in order: output sub-folder -> function(out_dir, quick, seed, notes).
-STEPS: dict[str, Callable[[Path, bool, int, list], None]] = {
-    "calibration": lambda o, q, s, n: _calibration(o, "chessboard", q, s, n),
-    "calibration-dots": lambda o, q, s, n: _calibration(o, "dots", q, s + 1, n),
+#: Demo steps in order: output sub-folder -> function(out_dir, quick, seed, log).
+STEPS: dict[str, Callable[[Path, bool, int, Callable], None]] = {
+    "calibration": lambda o, q, s, log: _calibration(o, "calibration", q, s, log),
+    "calibration-dots": lambda o, q, s, log: _calibration(o, "calibration-dots", q, s, log),
     "colour": _colour,
     "visibility": _visibility,
 }
@@ -196,11 +187,8 @@ def run_demo(out_dir: str | Path, force: bool = False, quick: bool = False, seed
         sub = out / name
         sub.mkdir(exist_ok=True)
         try:
-            step(sub, quick, seed, outcome.skipped)
+            step(sub, quick, seed, log)
             log(f"{name}: done ({time.perf_counter() - t0:.1f} s)")
-        except _Unavailable as e:
-            outcome.skipped.append(Skipped(name, f"could not run in this build: {e}"))
-            log(f"{name}: skipped ({e})")
         except Exception as e:  # noqa: BLE001 - a failed step is reported, never hidden or faked
             outcome.skipped.append(Skipped(name, f"failed: {type(e).__name__}: {e}"))
             log(f"{name}: failed ({type(e).__name__}: {e})")

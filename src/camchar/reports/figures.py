@@ -238,29 +238,57 @@ def best_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return Vt.T @ D @ U.T
 
 
-def model_difference(model_a, model_b, step: int = 16, radius_frac: float | None = None):
+def observed_cells(grid: np.ndarray, observed: np.ndarray, image_size, cells: int = 10) -> np.ndarray:
+    """Which ``grid`` pixels fall in a cell (of a ``cells`` x ``cells`` image grid) holding an observation.
+
+    The same cells as ``camchar.calib.diagnostics.projection_diff`` uses for its "observed" numbers.
+
+    Examples
+    --------
+    >>> observed_cells(np.array([[5.0, 5.0], [95.0, 95.0]]), np.array([[1.0, 1.0]]), (100, 100)).tolist()
+    [True, False]
+    """
+    w, h = image_size
+
+    def cell(p):
+        p = np.asarray(p, float).reshape(-1, 2)
+        c = np.clip((p[:, 0] / w * cells).astype(int), 0, cells - 1)
+        r = np.clip((p[:, 1] / h * cells).astype(int), 0, cells - 1)
+        return r * cells + c
+
+    occ = np.zeros(cells * cells, bool)
+    occ[cell(observed)] = True
+    return occ[cell(grid)]
+
+
+def model_difference(model_a, model_b, step: int = 16, observed: np.ndarray | None = None):
     """Reprojection difference between two models over the image, after the best rotation.
 
-    Following mrcal's differencing [1]_: rays of ``model_a`` at a grid of pixels are rotated
-    into ``model_b``'s frame by the rotation fitted over the image (or over the central
-    ``radius_frac`` of the half-diagonal), projected by ``model_b`` and compared. The defaults
-    (whole image, 16 px grid) are those of ``camchar.calib.diagnostics.projection_diff``, which
-    gives the comparison table's maximum, so the map's maximum is the table's number.
+    Following mrcal's differencing [1]_ exactly as ``camchar.calib.diagnostics.projection_diff``
+    does it for ``calibration.json``'s ``model_diff`` (same 16 px grid; with ``observed``, the
+    rotation is fitted on the grid points in observed cells of a 10 x 10 image grid): rays of
+    ``model_a`` are rotated into ``model_b``'s frame, projected by ``model_b`` and compared. The
+    map's maximum is therefore the file's ``max_px`` and, over ``inside``, its ``max_observed_px``.
 
     Returns
     -------
     grid : (M, 2) ndarray
     diff_px : (M,) ndarray
+        NaN where either model is undefined.
+    inside : (M,) ndarray of bool
+        Grid points in observed cells (all True without ``observed``).
     """
     grid = model_a.pixel_grid(step)
     ra = model_a.unproject(grid)
     rb = model_b.unproject(grid)
-    w, h = model_a.image_size
-    c = np.array([(w - 1) / 2, (h - 1) / 2])
-    r = np.hypot(*(grid - c).T) / np.hypot(*c)
     ok = np.all(np.isfinite(ra), 1) & np.all(np.isfinite(rb), 1)
-    if radius_frac is not None:
-        ok &= r <= radius_frac
-    R = best_rotation(ra[ok], rb[ok]) if ok.sum() >= 3 else np.eye(3)
-    pb = model_b.project(ra @ R.T)
-    return grid, np.hypot(*(pb - grid).T)
+    diff = np.full(len(grid), np.nan)
+    inside = (observed_cells(grid, observed, model_a.image_size) if observed is not None and len(observed)
+              else np.ones(len(grid), bool))
+    if ok.sum() < 3:
+        return grid, diff, inside
+    fit_on = ok & inside if (ok & inside).sum() >= 3 else ok
+    R = best_rotation(ra[fit_on], rb[fit_on])
+    pb = model_b.project(ra[ok] @ R.T)
+    diff[ok] = np.hypot(*(pb - grid[ok]).T)
+    return grid, diff, inside

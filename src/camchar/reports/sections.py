@@ -21,7 +21,9 @@ from typing import Any, Callable
 
 import numpy as np
 
+from camchar.reports import colour as C
 from camchar.reports import figures as F
+from camchar.reports import visibility as V
 from camchar.reports.results import FILL_COMMANDS, Results, Skipped
 
 __all__ = ["SECTIONS", "fmt_px", "fmt_num", "fmt_std", "model_label"]
@@ -153,11 +155,10 @@ def section_summary(doc, res: Results) -> None:
         doc.paragraph("No calibration results: run " + FILL_COMMANDS["calibration"] + ".", color="0.35")
 
     if res.colour:
-        s = _colour_recommendation(res.colour)
-        if s:
-            doc.paragraph(f"Colour: {s}")
+        for cam, v in C.led_recommendations(res.colour).items():
+            doc.paragraph(f"Colour, recommended LED detector: {v}.")
     if res.visibility:
-        s = _first(res.visibility, "recommendation", "sentence")
+        s = res.visibility.get("recommendation")
         if isinstance(s, dict):
             s = _first(s, "sentence", "text", "led")
         if s:
@@ -170,7 +171,7 @@ def section_summary(doc, res: Results) -> None:
         if rec in cr.models:
             warn += [f"{cr.name}/{rec}: {w}" for w in _warnings_of(cr.models[rec])]
     if res.colour:
-        warn += [f"colour: {w}" for w in _warnings_of(res.colour)]
+        warn += [f"colour: {w}" for w in _warnings_of(res.colour)] + [f"colour: {w}" for w in C.clipping_warnings(res.colour)]
     if res.visibility:
         warn += [f"visibility: {w}" for w in _warnings_of(res.visibility)]
     doc.heading("Warnings", 2)
@@ -432,9 +433,16 @@ def _geometry_model(doc, cr, name, m, size):
                           size=7.5)
     outl = m.get("outliers") or []
     if outl:
-        doc.paragraph(f"Outliers rejected: {len(outl)}. " + "; ".join(
-            str(o) if not isinstance(o, dict) else ", ".join(f"{k} {v}" for k, v in o.items()) for o in outl[:8])
-            + ("; ..." if len(outl) > 8 else ""), size=7.5)
+        def one(o):
+            if not isinstance(o, dict):
+                return str(o)
+            r = o.get("residual_px")
+            return (f"{Path(str(o.get('view', '?'))).stem} point {o.get('point', '?')}"
+                    + (f" ({float(r):.2f} px)" if _isnum(r) else ""))
+        why = next((o.get("reason") for o in outl if isinstance(o, dict) and o.get("reason")), None)
+        doc.paragraph(f"Outliers rejected: {len(outl)}: " + "; ".join(one(o) for o in outl[:12])
+                      + ("; ..." if len(outl) > 12 else "") + "." + (f" First reason: {why}." if why else ""),
+                      size=7)
 
     model = _load_model(m)
     kind = model.name
@@ -444,8 +452,9 @@ def _geometry_model(doc, cr, name, m, size):
         panels += ["az", "el"]
     if ref is not None:
         panels.append("diff")
-    unc = _first(m.get("extra") or {}, "projection_uncertainty", "uncertainty_map")
-    if unc:
+    unc = (m.get("extra") or {}).get("uncertainty")
+    unc_ok = isinstance(unc, dict) and unc.get("grid_px") and unc.get("stdev_px")
+    if unc_ok:
         panels.append("unc")
     nrows = int(math.ceil(len(panels) / 3))
     axs = doc.axes(2.45 * nrows, ncols=3, nrows=nrows, hspace_in=0.6, wspace_in=0.75,
@@ -461,21 +470,51 @@ def _geometry_model(doc, cr, name, m, size):
                                    label="azimuth (deg)" if p == "az" else "inclination (deg)", cmap="coolwarm")
             doc.fig.colorbar(mm, ax=ax, shrink=0.8)
         elif p == "diff":
-            g, diff = F.model_difference(model, ref)
-            mm = F.draw_scalar_map(ax, g, diff, size, label=f"difference to {ref_name} (px)", cmap="inferno",
-                                   vmax=float(np.nanpercentile(diff, 95)))
-            doc.fig.colorbar(mm, ax=ax, shrink=0.8)
-            ax.set_title(f"vs {ref_name}: max {np.nanmax(diff):.3g} px", fontsize=7)
+            _draw_diff(doc, ax, cr, name, model, ref_name, ref, size)
         elif p == "unc":
             gg = np.array(unc["grid_px"], dtype=float)
-            mm = F.draw_scalar_map(ax, gg, np.array(unc["std_px"], dtype=float), size,
-                                   label="projection uncertainty (px)")
+            sd = np.array([np.nan if x is None else x for x in unc["stdev_px"]], dtype=float)
+            mm = F.draw_scalar_map(ax, gg, sd, size, label="projection uncertainty (px)", cmap="magma",
+                                   vmax=float(np.nanpercentile(sd, 95)))
             doc.fig.colorbar(mm, ax=ax, shrink=0.8)
+            ax.set_title(f"uncertainty: median {fmt_px(unc.get('median_px'))}, max {fmt_px(unc.get('max_px'))} px",
+                         fontsize=7)
     for ax in axs[len(panels):]:
         ax.set_axis_off()
-    if not unc:
-        doc.paragraph("Projection uncertainty over the image: not stored for this model "
-                      "(mrcal fits store it in extra.projection_uncertainty).", size=7.5, color="0.35")
+    if isinstance(unc, dict) and unc.get("error"):
+        doc.paragraph(f"Projection uncertainty: not available ({unc['error']}).", size=7.5, color="0.35")
+    elif not unc_ok:
+        doc.paragraph("Projection uncertainty over the image: not stored for this model (the mrcal fits, "
+                      "e.g. --models mrcal-splined, store it in extra.uncertainty).", size=7.5, color="0.35")
+
+
+def _diff_entry(cr, a: str, b: str) -> dict | None:
+    for d in cr.data.get("model_diff") or []:
+        if {d.get("a"), d.get("b")} == {a, b}:
+            return d
+    return None
+
+
+def _draw_diff(doc, ax, cr, name, model, ref_name, ref, size):
+    """The difference map with calibration.json's own numbers (same grid, rotation and cells)."""
+    d = _diff_entry(cr, name, ref_name)
+    a_name, ma, mb = (name, model, ref) if d is None or d.get("a") == name else (ref_name, ref, model)
+    obs = np.array((cr.models[a_name].get("residuals") or {}).get("observed_px") or [], float).reshape(-1, 2)
+    g, diff, inside = F.model_difference(ma, mb, observed=obs if len(obs) else None)
+    mm = F.draw_scalar_map(ax, g, diff, size, label=f"difference to {ref_name} (px)", cmap="inferno",
+                           vmax=float(np.nanpercentile(diff, 95)))
+    doc.fig.colorbar(mm, ax=ax, shrink=0.8)
+    if len(obs):  # hatch the cells no observation reached: the difference there is extrapolation
+        w, h = size
+        for k in range(100):
+            cx, cy = (k % 10) * w / 10, (k // 10) * h / 10
+            if not F.observed_cells(np.array([[cx + w / 20, cy + h / 20]]), obs, size)[0]:
+                ax.add_patch(F._rect(cx - 0.5, cy - 0.5, w / 10, h / 10))
+    if d is not None:
+        ax.set_title(f"vs {ref_name}: max {fmt_px(d.get('max_px'))} px,\nobserved {fmt_px(d.get('max_observed_px'))} px",
+                     fontsize=6.5)
+    else:
+        ax.set_title(f"vs {ref_name}: max {np.nanmax(diff):.3f} px (not in model_diff)", fontsize=6.5)
 
 
 def _map_caption(panels, ref_name):
@@ -484,11 +523,13 @@ def _map_caption(panels, ref_name):
     if "az" in panels:
         bits.append("azimuth and inclination of each pixel's ray (the Mfitvid angle maps)")
     if "diff" in panels:
-        bits.append(f"reprojection difference to {ref_name} after the best rotation (mrcal's 'diff'; colour "
-                    "scale capped at the 95th percentile, the title gives the maximum); for a polynomial model "
-                    "this is its systematic error")
+        bits.append(f"reprojection difference to {ref_name} after the best rotation fitted where there were "
+                    "observations (mrcal's 'diff'; hatched: cells no view reached; colour scale capped at the 95th "
+                    "percentile; the title prints calibration.json's model_diff maxima over the whole image and "
+                    "over the observed cells); for a polynomial model this is its systematic error")
     if "unc" in panels:
-        bits.append("projection uncertainty from the fit's covariance")
+        bits.append("mrcal's projection uncertainty (worst-direction standard deviation, rays at infinity) from "
+                    "the fit's covariance, as stored in extra.uncertainty")
     return "Maps: " + "; ".join(bits) + "."
 
 
@@ -608,75 +649,13 @@ def section_appendix(doc, res: Results) -> None:
         doc.verbatim(text.rstrip("\n"))
 
 
-# --- colour and visibility: tables as stored ----------------------------------------------------
-def _colour_recommendation(c: dict) -> str | None:
-    r = _first(c, "recommendation", "detector", "verdict")
-    if isinstance(r, dict):
-        return _first(r, "sentence", "text", "rule")
-    return r if isinstance(r, str) else None
-
-
-def _generic(doc, d: dict, skip=("schema", "created", "warnings")) -> None:
-    """Print a result file's scalars and tables (lists of flat objects) as they are stored."""
-    scalars = [[k, fmt_num(v) if _isnum(v) else str(v)] for k, v in d.items()
-               if k not in skip and (isinstance(v, (str, int, float)) or v is None)]
-    if scalars:
-        doc.table(["entry", "value"], scalars, align=["left", "left"])
-    for k, v in d.items():
-        if k in skip:
-            continue
-        if isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-            keys: list[str] = []
-            for x in v:
-                keys += [kk for kk, vv in x.items() if kk not in keys and not isinstance(vv, (dict, list))]
-            if keys:
-                doc.table(keys, [[fmt_num(x.get(kk)) if _isnum(x.get(kk)) else str(x.get(kk, "")) for kk in keys]
-                                 for x in v], caption=k, align=["left"] * len(keys))
-        elif isinstance(v, dict):
-            doc.heading(k, 3)
-            _generic(doc, v, skip)
-
-
-def section_colour(doc, res: Results) -> None:
-    if not res.colour:
-        return
-    doc.heading("5 Colour response")
-    s = _colour_recommendation(res.colour)
-    if s:
-        doc.paragraph(s, weight="bold")
-    for w in _warnings_of(res.colour):
-        doc.paragraph(f"Warning: {w}", color="darkred")
-    _generic(doc, res.colour, skip=("schema", "created", "warnings", "recommendation"))
-
-
-def section_visibility(doc, res: Results) -> None:
-    if not res.visibility:
-        return
-    doc.heading("6 LED visibility")
-    s = _first(res.visibility, "recommendation")
-    if isinstance(s, dict):
-        s = _first(s, "sentence", "text")
-    if s:
-        doc.paragraph(str(s), weight="bold")
-    for w in _warnings_of(res.visibility):
-        doc.paragraph(f"Warning: {w}", color="darkred")
-    table = res.visibility.get("table")
-    cols = ["rank", "led", "colour", "peak_nm", "required_luminous_cd", "required_electrical_W", "margin",
-            "max_range_m", "limiting", "feasible"]
-    if isinstance(table, list) and table and isinstance(table[0], dict):
-        doc.table(cols, [[fmt_num(r.get(c)) if _isnum(r.get(c)) else str(r.get(c, "—")) for c in cols] for r in table],
-                  caption="LED ranking for the mission (visibility.json 'table'; margin at the datasheet intensity, "
-                          ">= 1 means detected).", align=["right", "left", "left"] + ["right"] * 6 + ["left"])
-    _generic(doc, res.visibility, skip=("schema", "created", "warnings", "recommendation", "table", "curves", "plots"))
-
-
 #: Report sections in order: name -> function(doc, results).
 SECTIONS: dict[str, Callable[[Any, Results], None]] = {
     "summary": section_summary,
     "data": section_data,
     "geometry": section_geometry,
     "comparison": section_comparison,
-    "colour": section_colour,
-    "visibility": section_visibility,
+    "colour": C.section_colour,
+    "visibility": V.section_visibility,
     "appendix": section_appendix,
 }
