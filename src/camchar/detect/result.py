@@ -35,7 +35,6 @@ Examples
 from __future__ import annotations
 
 import datetime as _dt
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -44,6 +43,7 @@ import numpy as np
 
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_json
+from camchar.io.jsonfile import read_json
 from camchar.targets import Board
 
 __all__ = ["Detection", "DetectionSet", "STATUSES", "save_detections", "load_detections", "SCHEMA"]
@@ -166,13 +166,4 @@ def save_detections(path: str | Path, detections: DetectionSet, force: bool = Fa
 
 def load_detections(path: str | Path) -> DetectionSet:
     """Read a detections file, with a clear error naming the file when it is not one."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON ({e.msg})", path, e.lineno) from None
-    return DetectionSet.from_dict(d, str(path))
+    return DetectionSet.from_dict(read_json(path), str(path))
