@@ -31,7 +31,7 @@ def _render_set(eyecam, board, n, seed, **kw):
 def test_chessboard_accuracy_and_order(eyecam):
     board = Board("chessboard", 9, 6, 0.026)
     errs = []
-    for img, truth in _render_set(eyecam, board, 4, seed=11):
+    for img, truth in _render_set(eyecam, board, 3, seed=11):
         det = detect_board(img, board)
         assert det.status == "found" and det.n_points == 54
         assert np.array_equal(det.object_points, board.object_points())

@@ -61,8 +61,11 @@ def test_input_expansion(tmp_path, good_dir):
         expand_inputs([empty])
     with pytest.raises(InputError, match="no such file or folder"):
         expand_inputs([tmp_path / "missing.png"])
-    with pytest.raises(InputError, match="pattern matches no files"):
+    with pytest.raises(InputError, match="pattern matches no image files"):
         expand_inputs([str(tmp_path / "*.tif")])
+    (good_dir / "truth.json").write_text("{}")
+    assert len(expand_inputs([str(good_dir / "*")])) == 4  # non-images skipped
+    assert len(expand_inputs([good_dir / "truth.json"])) == 1  # named explicitly: kept
     with pytest.raises(InputError, match="no input images"):
         expand_inputs([])
     files = expand_inputs([str(good_dir / "view*.png"), good_dir / "view0.png", good_dir])

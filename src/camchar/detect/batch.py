@@ -53,6 +53,9 @@ VIDEO_FRAME_RE = re.compile(r"^(?P<path>.+)#frame=(?P<frame>\d+)$")
 def expand_inputs(inputs: Iterable[str | Path]) -> list[str]:
     """Files, folders and glob patterns to a list of image paths (in order, no duplicates).
 
+    Folders and patterns contribute their files with image suffixes (``IMAGE_SUFFIXES``);
+    a file named explicitly is always taken (and reported if it is not an image).
+
     Raises
     ------
     InputError
@@ -83,9 +86,11 @@ def expand_inputs(inputs: Iterable[str | Path]) -> list[str]:
         elif p.exists():
             add(p)
         elif glob.has_magic(s):
-            matches = sorted(m for m in glob.glob(s, recursive=True) if Path(m).is_file())
+            # like a folder, a pattern selects image files (``calib/*`` skips truth.json)
+            matches = sorted(m for m in glob.glob(s, recursive=True)
+                             if Path(m).is_file() and Path(m).suffix.lower() in IMAGE_SUFFIXES)
             if not matches:
-                raise InputError("pattern matches no files", s)
+                raise InputError(f"pattern matches no image files ({', '.join(IMAGE_SUFFIXES)})", s)
             for m in matches:
                 add(m)
         else:
