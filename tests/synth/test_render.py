@@ -134,3 +134,15 @@ def test_cli_synth_calib(tmp_path):
     res = runner.invoke(app, ["synth", "calib", "--camera", "nope", "--out", str(tmp_path / "x")])
     assert res.exit_code == 2 and "unknown camera preset" in res.output
     assert not (tmp_path / "x").exists()
+
+
+def test_jpeg_files_and_partial_truth(tmp_path):
+    cam = preset_camera("webcam")
+    board = Board("charuco", 5, 4, 0.03)
+    truth = render_calibration_set(cam, board, 3, seed=2, out_dir=tmp_path, supersample=1, partial=True,
+                                   image_format="jpg", settings=RenderSettings(jpeg_quality=80))
+    assert sorted(p.suffix for p in tmp_path.iterdir()) == [".jpg", ".jpg", ".jpg", ".json"]
+    assert cv2.imread(str(tmp_path / "0001.jpg"), cv2.IMREAD_UNCHANGED).shape == (480, 640)
+    assert truth.render["jpeg_quality"] == 80 and truth.render["partial"] is True
+    vis = [int(v["visible"].sum()) for v in load_truth(tmp_path).views]
+    assert vis[2] < board.n_points and vis[0] == vis[1] == board.n_points
