@@ -209,13 +209,25 @@ def _view_sums(view, n_views, x):
     return out
 
 
-def _refine_poses(model, poses, data, kind, iters=4):
-    """Damped Gauss-Newton on every view's pose at once (the poses' 6x6 blocks are independent)."""
+#: Most pose Gauss-Newton steps per evaluation of the variable-projection residual.
+POSE_MAX_ITERS = 12
+
+
+def _refine_poses(model, poses, data, kind, iters=4, min_iters=None, rtol=1e-9):
+    """Damped Gauss-Newton on every view's pose at once (the poses' 6x6 blocks are independent).
+
+    At least ``min_iters`` (default ``iters``) steps; then up to ``iters`` while some view's cost
+    still falls by more than ``rtol`` relative (variable projection needs converged poses: a
+    pose left short of its optimum makes the outer solver stop in a false minimum)."""
+    min_iters = iters if min_iters is None else min_iters
     V = data.n_views
     lam = np.full(V, 1e-6)
     r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
     cost = _view_sums(data.view, V, np.sum(r * r, axis=1))
-    for _ in range(iters):
+    improved = np.full(V, np.inf)
+    for it in range(iters):
+        if it >= min_iters and not np.any(improved > rtol * np.maximum(cost, 1e-300)):
+            break
         A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
         g = _view_sums(data.view, V, (np.swapaxes(d_pose, 1, 2) @ r[:, :, None])[:, :, 0])
         Ad = A + lam[:, None, None] * np.eye(6) * np.maximum(np.diagonal(A, axis1=1, axis2=2), 1e-30)[:, :, None]
@@ -224,6 +236,7 @@ def _refine_poses(model, poses, data, kind, iters=4):
         r2, dp2, dq2 = _residual_blocks(model, trial, data, kind)
         c2 = _view_sums(data.view, V, np.sum(np.where(np.isfinite(r2), r2, 1e3) ** 2, axis=1))
         better = c2 <= cost
+        improved = np.where(better, cost - c2, 0.0)
         poses = np.where(better[:, None], trial, poses)
         lam = np.where(better, lam * 0.1, lam * 10)
         pm = better[data.view]
@@ -274,8 +287,9 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         if "x" in cache and np.array_equal(cache["x"], x):
             return cache["r"], cache["J"]
         m = model_of(x)
-        ps, r, d_par, d_pose = _refine_poses(m, state["poses"], data, kind, iters=state.get("iters", 4))
-        state["iters"] = 2  # warm-started poses need fewer steps
+        ps, r, d_par, d_pose = _refine_poses(m, state["poses"], data, kind, iters=POSE_MAX_ITERS,
+                                             min_iters=state.get("iters", 4))
+        state["iters"] = 2  # warm-started poses need fewer steps (more while still improving)
         if np.all(np.isfinite(r)):
             state["poses"] = ps
         d_c = d_par[:, :, free]

@@ -36,26 +36,34 @@ from camchar.calib.bundle import CalibData, fit_bundle
 from camchar.calib.heikkila1997 import Fitted
 from camchar.calib.polyangle import PolyAngle, _monomials, angles_from_rays, monomial_exponents, n_monomials
 
-__all__ = ["fit_polyangle", "poly_from_model", "angle_residuals_to_px"]
+__all__ = ["fit_polyangle", "poly_from_model", "angle_residuals_to_px", "principal_origin"]
 
 
-def poly_from_model(model, order: int, pixels: np.ndarray | None = None) -> PolyAngle:
+def poly_from_model(model, order: int, pixels: np.ndarray | None = None, origin=None) -> PolyAngle:
     """Linear least-squares polynomial angle model of ``order`` approximating a central model.
 
     The rays of ``model`` at ``pixels`` (default a grid over the whole image) are converted to
-    azimuth and inclination and the coefficients fitted to them.
+    azimuth and inclination and the coefficients fitted to them; ``origin`` (default the image
+    centre) is the polynomial's origin pixel.
     """
     w, h = model.image_size
     px = model.pixel_grid(12) if pixels is None else np.asarray(pixels, float)
     rays = model.unproject(px)
     ok = np.all(np.isfinite(rays), axis=1)
     ang = angles_from_rays(rays[ok])
-    template = PolyAngle((w, h), np.zeros(n_monomials(order)), np.zeros(n_monomials(order)))
+    template = PolyAngle((w, h), np.zeros(n_monomials(order)), np.zeros(n_monomials(order)), origin=origin)
     M = _monomials(template.offsets(px[ok]), monomial_exponents(n_monomials(order)))
     scale = np.abs(M).max(axis=0)
     coef, *_ = np.linalg.lstsq(M / scale, ang, rcond=None)
     coef = coef / scale[:, None]
-    return PolyAngle((w, h), coef[:, 0], coef[:, 1])
+    return PolyAngle((w, h), coef[:, 0], coef[:, 1], origin=template.origin)
+
+
+def principal_origin(model):
+    """The pixel that sees along ``model``'s optical axis, or None when it is not in the image."""
+    o = np.asarray(model.project(np.array([[0.0, 0.0, 1.0]])), float).reshape(-1)
+    w, h = model.image_size
+    return (float(o[0]), float(o[1])) if np.all(np.isfinite(o)) and 0 <= o[0] < w and 0 <= o[1] < h else None
 
 
 def angle_residuals_to_px(model: PolyAngle, pixels: np.ndarray, dangle: np.ndarray) -> np.ndarray:
@@ -64,7 +72,7 @@ def angle_residuals_to_px(model: PolyAngle, pixels: np.ndarray, dangle: np.ndarr
     return np.einsum("nij,nj->ni", np.linalg.inv(d_px), dangle)
 
 
-def fit_polyangle(data: CalibData, order: int, start) -> Fitted:
+def fit_polyangle(data: CalibData, order: int, start, origin="centre") -> Fitted:
     """Fit a polynomial angle model of ``order`` jointly with the view poses.
 
     Parameters
@@ -75,6 +83,9 @@ def fit_polyangle(data: CalibData, order: int, start) -> Fitted:
     start : (CameraModel, (V, 6) ndarray)
         A fitted central model (usually Heikkilä's) and its poses: the polynomial is seeded by a
         linear fit to that model's rays at the observed pixels.
+    origin : "centre", "principal" or (float, float)
+        The polynomial's origin pixel: the image centre (Mfitvid's usual choice), the start
+        model's principal point (the pixel on its optical axis), or given.
 
     References
     ----------
@@ -85,7 +96,11 @@ def fit_polyangle(data: CalibData, order: int, start) -> Fitted:
     See the module docstring.
     """
     model0, poses0 = start
-    seed = poly_from_model(model0, order, np.concatenate([data.pixels, model0.pixel_grid(24)]))
+    if isinstance(origin, str):
+        if origin not in ("centre", "principal"):
+            raise ValueError(f"origin must be 'centre', 'principal' or (col, row), got {origin!r}")
+        origin = principal_origin(model0) if origin == "principal" else None
+    seed = poly_from_model(model0, order, np.concatenate([data.pixels, model0.pixel_grid(24)]), origin)
     # A roll of the camera frame about the optical axis is absorbed by the poses; fix the gauge
     # by holding the inclination's column term el_10 at 0 (rows through the origin are level).
     free = np.ones(seed.params.size, bool)
@@ -94,4 +109,5 @@ def fit_polyangle(data: CalibData, order: int, start) -> Fitted:
     p[seed.n_terms] = 0.0
     model, poses, info = fit_bundle(seed.with_params(p), poses0, data, "angle", free)
     return Fitted(model, poses, data, "angle", free, {"order": int(order), "solver": info,
-                                                      "gauge": "el_10 = 0 (roll fixed)"})
+                                                      "gauge": "el_10 = 0 (roll fixed)",
+                                                      "origin": list(model.origin)})
