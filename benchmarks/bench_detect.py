@@ -10,7 +10,7 @@ Prints:
    on the same in-memory images (target ratio <= 1.2), and of the batch runner from files
    with 1 and 2 workers (speed-up);
 4. found counts per real photo set, camchar against plain OpenCV (when ../shared exists);
-5. a folder of 300 small images with no board (time per image).
+5. a folder of 150 small images with no board (time per image).
 
 Run: ``.venv/bin/python benchmarks/bench_detect.py`` (about a minute; exits 0).
 """
@@ -36,7 +36,7 @@ from camchar.synth.render import Renderer, RenderSettings
 from camchar.synth.truth import feature_truth
 from camchar.targets import Board
 
-N_BLANK = 300  # the 1000-image case of the issue, scaled down to keep the benchmark short
+N_BLANK = 150  # the 1000-image case of the issue, scaled down to keep the benchmark short
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 
 
@@ -140,7 +140,7 @@ def main() -> int:
         t_cvf = best_time(run_cv_files, 1)
         t1 = best_time(lambda: detect_images(files, board, workers=1), 1)
         w1 = best_time(lambda: detect_images(files, board, workers=1), 1, time.perf_counter)
-        w2 = best_time(lambda: detect_images(files, board, workers=2), 2, time.perf_counter)
+        w2 = best_time(lambda: detect_images(files, board, workers=2), 1, time.perf_counter)
         print(f"   from 40 PNG files (CPU time): OpenCV imread+detect {t_cvf:.2f} s; detect_images workers=1 "
               f"{t1:.2f} s (ratio {t1 / t_cvf:.2f})")
         print(f"   wall clock: workers=1 {w1:.2f} s, workers=2 {w2:.2f} s: speed-up {w1 / w2:.2f} on "
