@@ -98,7 +98,11 @@ def make_results(root: Path, n_views: int = 5, seed: int = 1) -> Path:
         }
         return d
 
-    heik = entry(cam, 1e-3, {})
+    g = cam.pixel_grid(32)
+    sd = 0.05 + 0.3 * (np.hypot(g[:, 0] - 159.5, g[:, 1] - 119.5) / 200.0) ** 2
+    unc = {"what": "worstdirection-stdev", "atinfinity": True, "grid_px": g.tolist(), "stdev_px": sd.tolist(),
+           "median_px": float(np.median(sd)), "max_px": float(sd.max())}
+    heik = entry(cam, 1e-3, {"uncertainty": unc})
     heik["param_std"][-1] = None  # k3 held fixed
     heik["fixed"] = ["k3"]
     p1 = entry(poly, 1e-2, {})
@@ -132,3 +136,70 @@ def make_results(root: Path, n_views: int = 5, seed: int = 1) -> Path:
 @pytest.fixture
 def results_dir(tmp_path) -> Path:
     return make_results(tmp_path / "results")
+
+
+# --- colour and visibility: written by the real camchar writers, from a small input -------------
+def _roi(led, shape):
+    half = max(1, int(round(0.7 * led["radius_px"])))
+    h, w = shape
+    x0 = min(max(0, int(round(led["col"])) - half), w - (2 * half + 1))
+    y0 = min(max(0, int(round(led["row"])) - half), h - (2 * half + 1))
+    return x0, y0, 2 * half + 1, 2 * half + 1
+
+
+def make_colour(out: Path) -> Path:
+    """``camchar.colour.analyse`` on two Experiment-2 scenes per camera preset (room 0.15 m, dark 1.15 m)."""
+    from camchar.colour import Region, analyse, write_image, write_manifest
+    from camchar.synth.led_scene import EXPERIMENT2, experiment2_scenes, render_led_scene
+
+    img_dir = out / "images"
+    scenes = dict(experiment2_scenes(0))
+    meta = {n: (d, light) for n, d, light in EXPERIMENT2}
+    regions = []
+    for cam in ("eyecam", "consumer"):
+        for k, name in enumerate(("0000", "0003")):
+            img, t = render_led_scene(scenes[name], cam, seed=k)
+            fname = f"{cam}-{name}.png"
+            write_image(img_dir / fname, img)
+            for led in t["leds"]:
+                regions.append(Region(fname, cam, meta[name][0], meta[name][1], led["label"], *_roi(led, img.shape[:2]),
+                                      "led"))
+    write_manifest(img_dir / "manifest.csv", regions)
+    analyse(img_dir / "manifest.csv", out / "colour", plots=False)
+    return out / "colour" / "colour.json"
+
+
+def make_visibility(out: Path) -> Path:
+    """``camchar.atmosphere.visibility`` for a short mission with a coarse curve grid."""
+    from camchar.atmosphere.observer import get_background, get_camera
+    from camchar.atmosphere.visibility import visibility_report, write_visibility
+
+    rep = visibility_report(1.0, 50.0, get_camera("eyecam"), get_background("overcast"), curve_points=6)
+    write_visibility(out / "visibility", rep)
+    return out / "visibility" / "visibility.json"
+
+
+@pytest.fixture(scope="session")
+def _colour_vis_template(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("colour-vis")
+    make_colour(root)
+    make_visibility(root)
+    return root
+
+
+@pytest.fixture
+def colour_only(_colour_vis_template, tmp_path) -> Path:
+    import shutil
+
+    d = tmp_path / "colour-only"
+    shutil.copytree(_colour_vis_template / "colour", d / "colour")
+    return d
+
+
+@pytest.fixture
+def visibility_only(_colour_vis_template, tmp_path) -> Path:
+    import shutil
+
+    d = tmp_path / "visibility-only"
+    shutil.copytree(_colour_vis_template / "visibility", d / "visibility")
+    return d

@@ -64,19 +64,27 @@ def test_outliers_and_correlations_are_shown(results_dir, tmp_path):
     assert "fx-fy +0.970" in text
 
 
-def test_corrupt_calibration_gives_report_with_skipped_list(results_dir, tmp_path):
+def test_corrupt_calibration_gives_report_with_skipped_list(results_dir, colour_only, tmp_path):
     (results_dir / "calibration" / "calibration.json").write_text('{"schema": "camchar.calibration/1", ')
-    (results_dir / "colour").mkdir()
-    (results_dir / "colour" / "colour.json").write_text(json.dumps({
-        "schema": "camchar.colour/1", "created": "2026-12-12T21:00:00Z",
-        "recommendation": "on this camera, find the LED by brightness > 240",
-        "summary": [{"camera": "eyecam", "R_mean": 228.8, "G_mean": 222.5, "B_mean": 219.4}]}))
+    shutil.copytree(colour_only / "colour", results_dir / "colour")
+    c = json.loads((results_dir / "colour" / "colour.json").read_text())
     r = runner.invoke(app, ["report", str(results_dir), "-o", str(tmp_path / "r.pdf")])
     assert r.exit_code == 1, r.output
     text = pdf_text(tmp_path / "r.pdf")
     assert "Skipped" in text and "not valid JSON" in text and "calibration.json" in text
-    assert "5 Colour response" in text and "brightness > 240" in text and "228.8" in text
+    assert "5 Colour response" in text and c["separability"]["consumer"]["recommended"]["verdict"] in text
     assert "3 Geometry" not in text
+
+
+def test_uncertainty_map_and_difference_numbers_from_the_file(results_dir, tmp_path):
+    text = pdf_text(build_report(results_dir, tmp_path / "r.pdf").path)
+    cal = json.loads((results_dir / "calibration" / "calibration.json").read_text())
+    unc = cal["models"]["heikkila"]["extra"]["uncertainty"]
+    assert f"median {fmt_px(unc['median_px'])}, max {fmt_px(unc['max_px'])}" in text
+    # poly1's difference map is titled with model_diff's number, not a recomputed one
+    assert "vs heikkila: max 17.250 px" in text
+    # only heikkila stores an uncertainty map: poly1 says where it would come from
+    assert "not stored for this model" in text
 
 
 def test_wrong_schema_and_unreadable_detections_are_skipped(results_dir, tmp_path):

@@ -338,13 +338,19 @@ def section_colour(doc, res) -> None:
                 doc.paragraph(f"{s['verdict']}.", size=7.5)
         regs = [r for r in c.get("regions", []) if r.get("kind") == "led" and r.get("saturation")]
         if regs:
-            (ax,) = doc.axes(2.6, bottom_pad_in=0.75, caption="Fraction of each LED region's pixels clipped in all channels, by "
+            (ax,) = doc.axes(2.4, bottom_pad_in=0.55, caption="Fraction of each LED region's pixels clipped in all channels, by "
                              "image (colour.json regions[].saturation.all_clipped_fraction).")
-            labels = [f"{r.get('image', '?').split('/')[-1].rsplit('.', 1)[0]} {r.get('label', '')}" for r in regs]
+            # image number and LED label under each bar; the camera is the bar colour
+            labels = [f"{r.get('image', '?').split('/')[-1].rsplit('.', 1)[0].rsplit('-', 1)[-1]} "
+                      f"{str(r.get('label', ''))[:3]}" for r in regs]
             vals = [100 * float(r["saturation"].get("all_clipped_fraction") or 0) for r in regs]
             cams_r = sorted({r.get("camera") for r in regs})
-            ax.bar(np.arange(len(regs)), vals, color=[f"C{cams_r.index(r.get('camera'))}" for r in regs])
-            ax.set_xticks(np.arange(len(regs)), labels, rotation=90, fontsize=4.5)
+            x = np.arange(len(regs))
+            for k, cam in enumerate(cams_r):
+                sel = [i for i, r in enumerate(regs) if r.get("camera") == cam]
+                ax.bar(x[sel], [vals[i] for i in sel], color=f"C{k}", label=cam)
+            ax.legend(frameon=False, fontsize=6, loc="upper right")
+            ax.set_xticks(x, labels, rotation=90, fontsize=5)
             ax.set_ylabel("clipped in R, G, B (%)")
             ax.set_ylim(0, 105)
             ax.set_xlim(-0.7, len(regs) - 0.3)

@@ -189,8 +189,14 @@ def draw_vector_field(ax, grid, disp, image_size, label="displacement (px)") -> 
     d = disp[ok]
     if g.shape[0] > 1:
         step = np.min(np.diff(np.unique(g[:, 0]))) if np.unique(g[:, 0]).size > 1 else 1
-        s = step / max(np.nanmax(mag[ok]), 1e-9)
-        ax.quiver(g[:, 0], g[:, 1], d[:, 0] * s, d[:, 1] * s, angles="xy", scale_units="xy",
+        # wide lenses: the corners move tens of times more than the middle; scale so that the
+        # 90th-percentile arrow spans one grid step and shorten the longest to 1.5 steps
+        ref = max(float(np.nanpercentile(mag[ok], 90)), 1e-9)
+        s = step / ref
+        d = d * s
+        L = np.hypot(d[:, 0], d[:, 1])
+        d = d * np.minimum(1.0, 1.5 * step / np.maximum(L, 1e-12))[:, None]
+        ax.quiver(g[:, 0], g[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy",
                   scale=1, width=0.003, color="tab:red")
         cols = np.unique(grid[:, 0])
         rows = np.unique(grid[:, 1])

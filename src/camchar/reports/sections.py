@@ -348,8 +348,16 @@ def _param_table(doc, name, m):
     fixed = set(m.get("fixed") or [])
     rows = [[n, fmt_num(v), "fixed" if (n in fixed and s is None) else fmt_std(s)] for n, v, s in zip(names, vals, std)]
     if rows:
-        doc.table(["parameter", "value", "std dev"], rows,
-                  caption=f"{name}: fitted parameters with standard deviations (calibration.json).")
+        header = ["parameter", "value", "std dev"]
+        cap = f"{name}: fitted parameters with standard deviations (calibration.json)."
+        if len(rows) > 24:  # long (spline) parameter lists: side-by-side column groups, read down each group
+            g = 4
+            n = int(math.ceil(len(rows) / g))
+            cols = [rows[k * n:(k + 1) * n] for k in range(g)]
+            rows = [sum((c[i] if i < len(c) else ["", "", ""] for c in cols), []) for i in range(n)]
+            header = header * g
+            cap = cap[:-1] + f", {len(names)} parameters in {g} column groups read top to bottom."
+        doc.table(header, rows, caption=cap, size=7 if len(header) == 3 else 6.5)
     corr = m.get("correlation")
     if corr is not None and len(names) > 1:
         C = np.array([[np.nan if x is None else x for x in row] if isinstance(row, list) else [np.nan] * len(names)
@@ -477,8 +485,8 @@ def _geometry_model(doc, cr, name, m, size):
             mm = F.draw_scalar_map(ax, gg, sd, size, label="projection uncertainty (px)", cmap="magma",
                                    vmax=float(np.nanpercentile(sd, 95)))
             doc.fig.colorbar(mm, ax=ax, shrink=0.8)
-            ax.set_title(f"uncertainty: median {fmt_px(unc.get('median_px'))}, max {fmt_px(unc.get('max_px'))} px",
-                         fontsize=7)
+            ax.set_title(f"projection uncertainty (px)\nmedian {fmt_px(unc.get('median_px'))}, "
+                         f"max {fmt_px(unc.get('max_px'))}", fontsize=6.5)
     for ax in axs[len(panels):]:
         ax.set_axis_off()
     if isinstance(unc, dict) and unc.get("error"):

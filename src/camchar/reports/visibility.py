@@ -117,7 +117,7 @@ def section_visibility(doc, res) -> None:
     bgc = cv.get("range_vs_background") or {}
     if alt.get("max_range_m") or bgc.get("max_range_m"):
         doc.heading("6.1 Detection range against altitude and background", 2)
-        axs = doc.axes(2.8, ncols=2, caption="Largest range at which each LED colour is detected by this camera "
+        axs = doc.axes(3.0, ncols=2, bottom_pad_in=0.5, caption="Largest range at which each LED colour is detected by this camera "
                        "(its angle per pixel above), left against flight altitude at the mission background, right "
                        "against background luminance at the mission altitude; dashed: the mission's value; x on "
                        "the axis: not detected at any range.")
@@ -143,7 +143,7 @@ def section_visibility(doc, res) -> None:
     ext = cv.get("extinction_vs_altitude") or {}
     if snr.get("snr") or ext.get("total_km"):
         doc.heading("6.2 SNR and extinction", 2)
-        axs = doc.axes(2.8, ncols=2, caption="Left: the camera's SNR of each LED against range at the mission "
+        axs = doc.axes(3.0, ncols=2, bottom_pad_in=0.5, caption="Left: the camera's SNR of each LED against range at the mission "
                        "altitude and background (dashed: the detection threshold). Right: total extinction "
                        "(Elterman 1968 atmosphere) at each LED's peak wavelength against altitude.")
         if snr.get("snr"):
