@@ -57,31 +57,120 @@ def cv_lists(data):
     return obj, img
 
 
-def honesty(cam, name, trials, views, noise):
+def _fit_heikkila(data, cam):
+    fit = calibrate_heikkila1997(data)
+    return fit
+
+
+def _fit_opencv5(data, cam):
+    from camchar.calib.opencv_fits import fit_opencv
+
+    h = calibrate_heikkila1997(data)
+    return fit_opencv(data, "opencv5", (h.model, h.poses))
+
+
+def _fit_poly3(data, cam):
+    h = calibrate_heikkila1997(data)
+    return fit_polyangle(data, 3, (h.model, h.poses))
+
+
+#: model -> fit(data, truth) -> Fitted; the truth camera is in the model's family.
+HONESTY_FITS = {"heikkila": _fit_heikkila, "opencv5": _fit_opencv5, "poly3": _fit_poly3}
+
+
+def poly3_truth(cam):
+    """A polynomial-angle camera in the poly3 family (the cubic fitted to ``cam``'s rays), roll gauge el_10 = 0."""
+    from camchar.calib.polyfit import poly_from_model
+
+    p = poly_from_model(cam, 3)
+    q = p.params.copy()
+    q[p.n_terms] = 0.0
+    return p.with_params(q)
+
+
+def honesty(cam, name, trials, views, noise, model="heikkila"):
+    """Fraction of free parameters within 3 sigma of truth over Monte-Carlo trials."""
     inside, z_all, rms_ratio = [], [], []
-    free = slice(0, 8)
     for t in range(trials):
         data = synthetic_data(cam, BOARD, poses_for(views, 1000 + t), noise_px=noise, seed=t)
-        fit = calibrate_heikkila1997(data)
-        cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+        fit = HONESTY_FITS[model](data, cam)
+        cov, s2, _ = covariance(fit.model, fit.poses, fit.data, fit.kind, fit.free)
+        free = fit.free
         z = (fit.model.params[free] - cam.params[free]) / np.sqrt(np.diag(cov))[free]
         z_all.append(z)
         inside.append(np.abs(z) < 3)
-        rms_ratio.append(np.sqrt(s2) / noise)
+        if fit.kind == "pixel":
+            rms_ratio.append(np.sqrt(s2) / noise)
     z_all = np.array(z_all)
     frac = np.mean(inside)
-    print(f"  {name:9s} {trials} trials x {views} views, noise {noise} px: parameters within 3 sigma "
-          f"{100 * frac:.1f} % (target >= 95 %), RMS(z) {np.sqrt(np.mean(z_all**2)):.2f} (ideal 1), "
-          f"fit RMS / noise floor {np.mean(rms_ratio):.3f} (target within 10 %: 0.9-1.1)")
+    worst = np.mean(np.abs(z_all) < 3, axis=0).min()
+    rr = (f", fit RMS / noise floor {np.mean(rms_ratio):.3f} (target 0.9-1.1)" if rms_ratio else
+          " (angle residuals: no pixel noise floor)")
+    print(f"  {model:8s} on {name:9s} {trials} trials x {views} views, noise {noise} px, {z_all.shape[1]} free "
+          f"parameters: within 3 sigma {100 * frac:.1f} % (target >= 95 %; worst parameter {100 * worst:.0f} %), "
+          f"RMS(z) {np.sqrt(np.mean(z_all**2)):.2f} (ideal 1){rr}")
     return frac
+
+
+def poly_analysis(orders=(1, 3, 5, 7), noise=0.2):
+    """Polynomial angle models on the eyecam: systematic error with the noise floor removed,
+    over the board points, the covered region and the whole image; the basis' own limit."""
+    from camchar.calib.calibrate import _residuals
+    from camchar.calib.formats.imagecal import fit_polyangle as approximate
+
+    cam = eyecam()
+    print(f"== Polynomial angle models on the eyecam (768x576, 92 deg diagonal, k1 -0.32 k2 0.09), 25 views")
+    print("  (a) the basis' own limit: least-squares angle polynomial of the TRUE camera over the whole image")
+    for o in orders:
+        _, e = approximate(cam, o, step_px=8)
+        print(f"      order {o}: RMS {e['rms_px']:.3f} px, max {e['max_px']:.2f} px")
+    poses = poses_for(25, 11, dist=(0.15, 0.32), spread=(0.2, 0.15))
+    out = {}
+    for nz in (0.0, noise):
+        data, _ = screen_views(synthetic_data(cam, BOARD, poses, noise_px=nz, seed=5))
+        h = calibrate_heikkila1997(data)
+        reach = np.max(np.linalg.norm(data.pixels - [383.5, 287.5], axis=1)) / np.hypot(383.5, 287.5)
+        label = "noise-free points (systematic error only)" if nz == 0 else f"{nz} px noise per coordinate"
+        print(f"  (b) calibrated on {label}; observations reach {100 * reach:.0f} % of the centre-corner radius")
+        for o in orders:
+            t0 = time.perf_counter()
+            fit = fit_polyangle(data, o, (h.model, h.poses))
+            dt = time.perf_counter() - t0
+            rpx, _ = _residuals(fit)
+            m, n = rpx.size, int(fit.free.sum()) + 6 * data.n_views
+            board = float(np.sqrt(np.mean(np.sum(rpx**2, axis=1))))
+            floor = nz * np.sqrt(2 * (m - n) / m)  # expected per-point RMS of pure noise after the fit
+            syst = float(np.sqrt(max(board**2 - floor**2, 0.0)))
+            d = projection_diff(fit.model, cam, step_px=8, observed=data.pixels)
+            out[(nz, o)] = (syst, d["rms_observed_px"], d["rms_px"])
+            print(f"      poly{o}: board RMS/pt {board:.3f} px" + (f" (noise floor {floor:.3f}, systematic {syst:.3f})"
+                                                                   if nz else "") +
+                  f"; vs truth: covered cells RMS {d['rms_observed_px']:.3f} / max {d['max_observed_px']:.2f} px, "
+                  f"whole image RMS {d['rms_px']:.3f} / max {d['max_px']:.2f} px; fit {dt * 1e3:.0f} ms")
+    s1, s3 = out[(noise, 1)], out[(noise, 3)]
+    print(f"  poly1 / poly3 ({noise} px noise, noise floor removed): board {s1[0] / s3[0]:.1f}x, covered region vs "
+          f"truth {s1[1] / s3[1]:.1f}x, whole image {s1[2] / s3[2]:.1f}x (target >= 10x)")
+    p3 = out[(0.0, 3)]
+    verdict = ("a cubic holds this lens to < 0.3 px" if max(p3) < 0.3 else
+               f"a cubic does NOT hold this 92 deg lens to 0.3 px (systematic {p3[0]:.2f} px on the board, "
+               f"{p3[2]:.2f} px RMS over the image): use --order 5 or better --order 7")
+    best = min((o for o in orders if max(out[(0.0, o)]) < 0.3), default=None)
+    print(f"  verdict: {verdict}; lowest order under 0.3 px everywhere (noise-free): "
+          f"{'poly' + str(best) if best else 'none of ' + str(orders)}")
+    print("  origin: fitting it (principal point instead of the image centre) changes nothing for this centred lens;\n"
+          "  constant terms are the camera frame's yaw/pitch, which the free poses absorb (not identifiable).")
 
 
 def main():
     t_start = time.perf_counter()
-    print("== Monte-Carlo honesty (Heikkilä model, k3 = 0; f, aspect, pp, k1, k2, p1, p2)")
+    print("== Monte-Carlo honesty: fitted parameters against truth, z = (fit - truth) / reported sigma")
     trials = 8 if QUICK else 20
     honesty(ORDINARY, "ordinary", trials, 25, 0.2)
     honesty(eyecam(), "eyecam", trials, 25, 0.3)
+    o5 = ORDINARY.with_params(np.r_[ORDINARY.params[:8], 0.01])  # k3 free in opencv5: give it a value
+    honesty(o5, "ordinary", trials, 25, 0.2, "opencv5")
+    honesty(eyecam(), "eyecam", trials, 25, 0.3, "opencv5")
+    honesty(poly3_truth(eyecam()), "eyecam-p3", trials, 25, 0.3, "poly3")
 
     print("== Heikkilä vs OpenCV calibrateCamera (same model: CALIB_FIX_K3), 30 views, 0.2 px")
     for name, cam in (("ordinary", ORDINARY), ("eyecam", eyecam())):
@@ -97,30 +186,7 @@ def main():
         print(f"  {name:9s} max relative difference fx fy cx cy: {rel.max():.2e} (target < 1e-3) "
               f"{'OK' if rel.max() < 1e-3 else 'FAIL'}")
 
-    print("== Polynomial angle models on the eyecam (768x576, 92 deg diagonal), 25 views, 0.2 px")
-    cam = eyecam()
-    data, _ = screen_views(synthetic_data(cam, BOARD, poses_for(25, 11, dist=(0.15, 0.32), spread=(0.2, 0.15)),
-                                          noise_px=0.2, seed=5))
-    h = calibrate_heikkila1997(data)
-    print(f"  (observations reach {100 * np.max(np.linalg.norm(data.pixels - [383.5, 287.5], axis=1)) / np.hypot(383.5, 287.5):.0f} % "
-          "of the centre-to-corner radius)")
-    res = {}
-    for order in (1, 3, 5):
-        t0 = time.perf_counter()
-        fit = fit_polyangle(data, order, (h.model, h.poses))
-        dt = time.perf_counter() - t0
-        from camchar.calib.calibrate import _residuals
-
-        rpx, rrad = _residuals(fit)
-        board_rms = np.sqrt(np.mean(np.sum(rpx**2, axis=1)))
-        d = projection_diff(fit.model, cam, step_px=8, observed=data.pixels)
-        res[order] = (board_rms, d["rms_px"], d["rms_observed_px"])
-        print(f"  poly{order}: board points {board_rms:.3f} px (angle {np.sqrt(np.mean(np.sum(rrad**2, 1))) * 1e3:.3f} mrad), "
-              f"dense grid vs truth: whole image RMS {d['rms_px']:.3f} px / max {d['max_px']:.2f} px, "
-              f"observed area RMS {d['rms_observed_px']:.3f} px; fit {dt * 1e3:.0f} ms")
-    print(f"  poly1 / poly3 RMS ratio: board points {res[1][0] / res[3][0]:.1f}x, dense grid {res[1][1] / res[3][1]:.1f}x "
-          "(target >= 10x); "
-          f"poly3 whole-image RMS {res[3][1]:.2f} px (target < 0.3 px where the lens allows)")
+    poly_analysis()
 
     print("== Fit speed: 30 views x 54 corners, 0.2 px (median of 5)")
     cam = ORDINARY

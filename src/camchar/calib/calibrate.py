@@ -363,4 +363,42 @@ def _compare(res: CalibrationResult) -> None:
                 rows[x]["max_diff_px"][y] = d["max_px"]
                 rows[x]["max_diff_observed_px"][y] = d["max_observed_px"]
     res.comparison = list(rows.values())
+    _poly_systematic(res)
     res.recommended = _recommend(res.fits)
+
+
+#: A polynomial model whose estimated systematic error exceeds this gets a warning (issue 3's 0.3 px).
+POLY_SYSTEMATIC_WARN_PX = 0.3
+
+
+def _poly_systematic(res: CalibrationResult) -> None:
+    """Estimate each polynomial fit's systematic error against the best pixel-residual model.
+
+    Two figures: the RMS per point beyond the reference's (``sqrt(rms^2 - rms_ref^2)``: the
+    reference's residual stands for the noise floor) and the RMS projection difference from the
+    reference over the observed cells. Above :data:`POLY_SYSTEMATIC_WARN_PX` a warning suggests
+    a higher order.
+    """
+    pix = {n: f for n, f in res.fits.items() if f.kind == "pixel"}
+    if not pix:
+        return
+    ref = min(pix, key=lambda n: pix[n].rms_per_point_px)
+    r0 = pix[ref].rms_per_point_px
+    diffs = {(d["a"], d["b"]): d for d in res.model_diff}
+    for name, fr in res.fits.items():
+        if fr.kind != "angle":
+            continue
+        excess = float(np.sqrt(max(fr.rms_per_point_px**2 - r0**2, 0.0)))
+        d = diffs.get((name, ref)) or diffs.get((ref, name)) or {}
+        dr = d.get("rms_observed_px")
+        dr = None if dr is None or not np.isfinite(dr) else float(dr)
+        fr.extra["systematic_px"] = {"reference": ref, "excess_rms_per_point_px": excess,
+                                     "rms_diff_observed_px": dr, "warn_above_px": POLY_SYSTEMATIC_WARN_PX}
+        worst = max(excess, dr or 0.0)
+        if worst > POLY_SYSTEMATIC_WARN_PX:
+            order = fr.model.order
+            fr.warnings.append(
+                f"systematic error of the order-{order} polynomial about {worst:.2f} px (RMS per point "
+                f"{excess:.2f} px beyond {ref}'s residual; {dr if dr is not None else float('nan'):.2f} px RMS "
+                f"from {ref} over the observed image): this order does not hold the lens's field; "
+                f"fit --order {order + 2} (or higher)")
