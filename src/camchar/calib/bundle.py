@@ -209,6 +209,17 @@ def _view_sums(view, n_views, x):
     return out
 
 
+def _solve6(A, b):
+    """Batched solve of the 6x6 pose blocks, regularised so a view without information (all its
+    points behind the camera in a trial step) gives a zero step instead of an error."""
+    tr = np.trace(A, axis1=-2, axis2=-1)[..., None, None] / 6
+    ok = np.isfinite(tr) & (tr > 0)
+    A = np.where(ok, A, np.eye(6))
+    b = np.where(np.isfinite(b), b, 0.0)
+    x = np.linalg.solve(A + 1e-12 * np.where(ok, tr, 1.0) * np.eye(6), b)
+    return np.where(ok, x, 0.0)
+
+
 #: Most pose Gauss-Newton steps per evaluation of the variable-projection residual.
 POSE_MAX_ITERS = 12
 
@@ -231,7 +242,7 @@ def _refine_poses(model, poses, data, kind, iters=4, min_iters=None, rtol=1e-9):
         A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
         g = _view_sums(data.view, V, (np.swapaxes(d_pose, 1, 2) @ r[:, :, None])[:, :, 0])
         Ad = A + lam[:, None, None] * np.eye(6) * np.maximum(np.diagonal(A, axis1=1, axis2=2), 1e-30)[:, :, None]
-        step = np.linalg.solve(Ad, g[..., None])[..., 0]
+        step = _solve6(Ad, g[..., None])[..., 0]
         trial = poses - step
         r2, dp2, dq2 = _residual_blocks(model, trial, data, kind)
         c2 = _view_sums(data.view, V, np.sum(np.where(np.isfinite(r2), r2, 1e3) ** 2, axis=1))
@@ -275,7 +286,9 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
     if method == "sparse" or nf == 0:
         return _fit_sparse(model, poses, data, kind, free, max_nfev, ftol)
 
-    state = {"poses": poses}
+    # Each evaluation starts its pose refinement from the poses of the best camera seen so far:
+    # the solver's rejected trial steps must not drag the poses into another basin.
+    state = {"poses": poses, "cost": np.inf}
     cache = {}
 
     def model_of(x):
@@ -290,12 +303,13 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         ps, r, d_par, d_pose = _refine_poses(m, state["poses"], data, kind, iters=POSE_MAX_ITERS,
                                              min_iters=state.get("iters", 4))
         state["iters"] = 2  # warm-started poses need fewer steps (more while still improving)
-        if np.all(np.isfinite(r)):
-            state["poses"] = ps
+        c = float(np.sum(r * r)) if np.all(np.isfinite(r)) else np.inf
+        if c < state["cost"]:
+            state["poses"], state["cost"] = ps, c
         d_c = d_par[:, :, free]
         A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
         B = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_c)
-        X = np.linalg.solve(A + 1e-30 * np.eye(6), B)
+        X = _solve6(A, B)
         J = (d_c - d_pose @ X[data.view]).reshape(-1, nf)
         rr = np.where(np.isfinite(r), r, 1e3).reshape(-1)
         J = np.where(np.isfinite(J), J, 0.0)
