@@ -51,7 +51,7 @@ def detect(
     as_json: bool = typer.Option(False, "--json", help="Print the result summary as JSON."),
 ) -> None:
     """Detect a calibration board in every image and save the detections for `calibrate`."""
-    from camchar.detect.batch import collect_video_frames, detect_images, read_image
+    from camchar.detect.batch import collect_video_frames, detect_images, expand_inputs, read_image
     from camchar.detect.overlay import overlay_name, write_overlay
     from camchar.detect.result import save_detections
     from camchar.io.atomic import check_writable
@@ -73,9 +73,10 @@ def detect(
         raise InputError("no input images given (IMAGES... or --video FILE)")
     options = {} if refine else {"refine": None}
     size = _parse_size(image_size)
+    inputs = expand_inputs(inputs)  # fails early on a missing file or an empty folder
 
-    def bar(it):
-        return progress(it, description="detecting")
+    def bar(it, what="detecting"):
+        return progress(it, total=len(inputs), description=what)
 
     dets = detect_images(inputs, board, workers=workers, image_size=size, options=options, progress=bar)
     counts = dets.counts()
@@ -83,7 +84,7 @@ def detect(
     if out is not None and usable:
         save_detections(out, dets, force=force)
     if overlays is not None:
-        for i, v in enumerate(bar(dets.views)):
+        for i, v in enumerate(bar(dets.views, "overlays")):
             if v.status == "unreadable":
                 continue
             img, _ = read_image(v.image)
