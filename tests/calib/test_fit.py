@@ -203,3 +203,20 @@ def test_cross_validation_and_model_diff():
     assert rows["heikkila"]["max_diff_px"]["opencv5"] > obs["opencv5"]
     assert res.fits["poly1"].cv_rms_px > 3 * h.cv_rms_px
     assert res.recommended["model"] in ("heikkila", "opencv5")
+
+
+def test_heikkila_reaches_the_optimum_on_close_wide_angle_views():
+    # Regression: close boards seen through a 92-degree lens once left the variable-projection
+    # solver 3.7 px short of the optimum (poses not converged inside each evaluation).
+    from synthcal import random_poses
+
+    from camchar.calib.bundle import synthetic_data
+    from camchar.synth import preset_camera
+
+    cam = preset_camera("eyecam")
+    from camchar.calib.inputs import screen_views
+
+    data, _ = screen_views(synthetic_data(cam, BOARD, random_poses(25, seed=11, dist=(0.15, 0.32), spread=(0.2, 0.15))))
+    assert data.n_views >= 10
+    fit = calibrate_heikkila1997(data)
+    np.testing.assert_allclose(fit.model.params[:6], cam.params[:6], rtol=1e-6, atol=1e-8)
