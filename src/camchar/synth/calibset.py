@@ -30,7 +30,7 @@ from camchar.synth.render import Renderer, RenderSettings
 from camchar.synth.truth import SynthTruth, feature_truth, load_truth
 from camchar.targets import Board
 
-__all__ = ["render_calibration_set", "IMAGE_FORMATS"]
+__all__ = ["render_calibration_set", "IMAGE_FORMATS", "load_truth"]
 
 IMAGE_FORMATS = ("png", "jpg", "tif")
 
@@ -112,6 +112,3 @@ def render_calibration_set(
     atomic_write_json(out / "truth.json", truth.to_dict(), force=True)
     return truth
 
-
-# re-exported for convenience (``from camchar.synth.calibset import load_truth``)
-load_truth = load_truth
