@@ -157,21 +157,41 @@ def test_pages_render_to_png(results_dir, tmp_path):
 
 
 @pytest.mark.slow
-def test_demo_runs_and_reports_what_it_could_not_run(tmp_path):
+def test_demo_runs_every_step_and_reports_every_section(tmp_path):
     out = tmp_path / "demo"
     r = runner.invoke(app, ["demo", "--out", str(out), "--quick"])
-    assert r.exit_code in (0, 1), r.output
-    assert (out / "report.pdf").is_file() and "report:" in r.output
-    skipped = json.loads((out / "skipped.json").read_text())["skipped"]
+    assert r.exit_code == 0, r.output
+    assert (out / "report.pdf").is_file() and f"report: {out / 'report.pdf'}" in r.output
+    assert json.loads((out / "skipped.json").read_text())["skipped"] == []
     text = pdf_text(out / "report.pdf")
-    assert "1 Summary" in text
-    for s in skipped:  # every step that could not run is named in the report
-        assert s["part"] in text
-    assert (r.exit_code == 1) == bool(skipped)
-    if (out / "calibration" / "calibration.json").is_file():
-        cal = json.loads((out / "calibration" / "calibration.json").read_text())
+    for h in ("1 Summary", "2 Data", "3 Geometry", "4 Model comparison", "5 Colour response", "6 LED visibility",
+              "Appendix A: Mfitvid image-calibration files"):
+        assert h in text, h
+    assert "Nothing was skipped" in text and "Sections without data" not in text and "failed:" not in text
+    for sub, pattern in (("calibration", "chessboard"), ("calibration-dots", "acircles")):
+        cal = json.loads((out / sub / "calibration.json").read_text())
+        assert cal["board"]["pattern"] == pattern
+        det = load_results(out).calibrations[[c.name for c in load_results(out).calibrations].index(sub)].detections
+        assert det is not None and len(det.usable) >= 6  # rendered images were detected
+        assert (out / sub / det.views[0].image).is_file()  # image paths relative to the folder
         rec = cal["recommended"]["model"]
         assert fmt_px(cal["models"][rec]["rms_per_point_px"]) in text
-        assert "3 Geometry" in text
+        assert cal["models"]["heikkila"]["rms_per_point_px"] < 0.2  # rendered, detected, fitted: sub-pixel
+    c = json.loads((out / "colour" / "colour.json").read_text())
+    assert {r["camera"] for r in c["tables"]["summary"]} == {"eyecam", "consumer"}
+    for cam, s in c["separability"].items():
+        assert s["recommended"]["verdict"] in text
+    v = json.loads((out / "visibility" / "visibility.json").read_text())
+    assert v["recommendation"] in text
+    # the angle per pixel is the demo calibration's, at the image centre
+    from camchar.calib.formats import read_model
+
+    cam = v["inputs"]["camera"]
+    assert cam["ifov_source"].startswith("calibration ")
+    model = read_model(out / "calibration" / cam["ifov_source"].split(" ", 1)[1])
+    c0 = (np.array(model.image_size) - 1) / 2
+    rays = model.unproject(np.array([c0, c0 + [1.0, 0.0]]))
+    assert np.isclose(np.arccos(rays[0] @ rays[1] / np.linalg.norm(rays[0]) / np.linalg.norm(rays[1])),
+                      cam["ifov_rad"][0], rtol=1e-6)
     r = runner.invoke(app, ["demo", "--out", str(out), "--quick"])
     assert r.exit_code == 2 and "--force" in r.output

@@ -11,8 +11,8 @@ References
 - The 2008 Cranfield MSc study, Experiment 2 (camchar seed-notes section 7): table layout
   "mean, sigma, median" per channel, Av.LED and summary rows.
 - IEC 61966-2-1:1999 (sRGB primaries, drawn on the xy diagram).
-- CIE 015:2004 Colorimetry (the spectral locus, from colour-science's CIE 1931 2 degree
-  observer).
+- CIE 015:2004 Colorimetry (the spectral locus of the CIE 1931 2 degree observer, stored in
+  ``reports/data/cie1931_locus.csv`` from colour-science's table).
 
 Examples
 --------
@@ -31,7 +31,7 @@ from collections import OrderedDict
 import numpy as np
 
 __all__ = ["msm", "experiment2_table", "summary_rows", "led_recommendations", "clipping_warnings",
-           "section_colour", "draw_channels_vs_distance", "draw_xy", "draw_roc"]
+           "section_colour", "draw_channels_vs_distance", "draw_xy", "draw_roc", "spectral_locus"]
 
 CHANNELS = ("R", "G", "B", "avg")
 _CH_COLOUR = {"R": "tab:red", "G": "tab:green", "B": "tab:blue", "avg": "0.3"}
@@ -148,22 +148,26 @@ def draw_channels_vs_distance(ax, av_led: list[dict], camera: str) -> None:
     ax.legend(frameon=False, ncol=2, fontsize=5.5, loc="lower left")
 
 
-def _spectral_locus():
-    try:
-        import colour
+def spectral_locus() -> np.ndarray:
+    """``(N, 2)`` CIE 1931 xy of the spectral locus, 380-700 nm (package data ``cie1931_locus.csv``).
 
-        cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
-        sel = (cmfs.wavelengths >= 380) & (cmfs.wavelengths <= 700)
-        return colour.XYZ_to_xy(cmfs.values[sel])
-    except Exception:  # noqa: BLE001 - the diagram stands without its locus
-        return None
+    Examples
+    --------
+    >>> loc = spectral_locus()
+    >>> loc.shape, bool(loc[:, 0].argmax() == len(loc) - 1)
+    ((65, 2), True)
+    """
+    from importlib.resources import files
+
+    text = files("camchar.reports").joinpath("data/cie1931_locus.csv").read_text(encoding="utf-8")
+    rows = [ln.split(",") for ln in text.splitlines() if ln and not ln.startswith("#")][1:]
+    return np.array([[float(r[1]), float(r[2])] for r in rows])
 
 
 def draw_xy(ax, colour_doc: dict) -> None:
     """CIE 1931 xy: spectral locus, sRGB gamut, LED model, each LED region and camera means."""
-    loc = _spectral_locus()
-    if loc is not None:
-        ax.plot(*np.vstack([loc, loc[:1]]).T, color="0.5", lw=0.6)
+    loc = spectral_locus()
+    ax.plot(*np.vstack([loc, loc[:1]]).T, color="0.5", lw=0.6)
     ax.fill(*SRGB_XY.T, facecolor="none", edgecolor="0.3", lw=0.6, ls="--", label="sRGB gamut")
     m = colour_doc.get("led_model") or {}
     if m.get("xy"):
