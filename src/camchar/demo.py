@@ -10,12 +10,19 @@ SYNOPSIS
 
 Everything runs on synthetic data generated on the fly, through the library functions the
 commands use: an eyecam-like camera (the ``eyecam`` synth preset) photographs a chessboard set
-and a dot-grid set, which are detected and calibrated (``DIR/calibration``,
-``DIR/calibration-dots``); Experiment-2-like LED images are rendered and analysed
-(``DIR/colour``); an LED is chosen for a mission with the calibrated angle per pixel
-(``DIR/visibility``); then the report is built from those files (``DIR/report.pdf``).
-A step whose library piece is missing or fails is not faked: it is written to
-``DIR/skipped.json`` with the reason, and the report lists it.
+(9 x 6, 26 mm) and an asymmetric dot-grid set (4 x 11 circles); the images are rendered
+(``camchar.synth.render_calibration_set``), detected with two worker processes
+(``camchar.detect.detect_images``, ``detections.json``), calibrated with heikkila, poly1, poly3,
+opencv5 and mrcal-splined (the last only where mrcal takes the board) and exported
+(``camchar.calib.export.export_models``) into ``DIR/calibration`` and ``DIR/calibration-dots``.
+Experiment-2 LED images are rendered for the ``eyecam`` and ``consumer`` colour presets and
+analysed together into ``DIR/colour/colour.json``; an LED is chosen for :data:`MISSION` with the
+angle per pixel of the chessboard calibration's recommended model (``DIR/visibility``); then the
+report is built from those files only (``DIR/report.pdf``). ``quick`` renders 8 views per set
+and skips cross-validation and mrcal (for tests).
+
+A step that fails is not faked: it is written to ``DIR/skipped.json`` with the reason (and
+``DIR/<step>/error.txt`` with the traceback), and the report lists it.
 """
 
 from __future__ import annotations
