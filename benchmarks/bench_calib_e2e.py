@@ -145,7 +145,7 @@ def main():
     print("== where detection time goes (per image, one thread):")
     for k, v in detector_cost(paths).items():
         print(f"    {k}: {v * 1e3:.0f} ms")
-    for extra, label in (((), "default (with cross-validation)"), (("--no-cv",), "--no-cv")):
+    for extra, label in ((("--no-cv",), "--no-cv"),):
         dt, code = cli_subprocess(folder, base / "cli", extra)
         print(f"== camchar calibrate as a subprocess, {label}: {dt:.2f} s (incl. interpreter start and imports), "
               f"exit {code} -> ratio {dt / t_cv:.2f}x")
