@@ -10,7 +10,8 @@ SYNOPSIS
 Modules: ``cameras`` (presets such as ``eyecam``, data in ``data/cameras.yaml``), ``poses``
 (calibration "dance"), ``patterns`` (board shaders), ``render`` (ray-traced, supersampled
 renderer and sensor effects), ``truth`` (exact feature positions, ``truth.json``),
-``calibset`` (a whole calibration set on disk).
+``calibset`` (a whole calibration set on disk), ``led_scene`` (LED images like the study's
+Experiment 2, with camera colour presets).
 
 This package imports nothing heavy on import; the names below load their module on first
 use.
@@ -31,6 +32,11 @@ _LAZY = {
     "load_truth": "camchar.synth.truth",
     "SynthTruth": "camchar.synth.truth",
     "render_calibration_set": "camchar.synth.calibset",
+    # LED scenes for the colour analysis (Experiment 2)
+    "render_led_scene": "camchar.synth.led_scene",
+    "experiment2_scenes": "camchar.synth.led_scene",
+    "write_experiment2": "camchar.synth.led_scene",
+    "led_camera_preset": ("camchar.synth.led_scene", "camera_preset"),
 }
 
 __all__ = sorted(_LAZY)
@@ -38,5 +44,7 @@ __all__ = sorted(_LAZY)
 
 def __getattr__(name):
     if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
+        target = _LAZY[name]
+        module, attr = target if isinstance(target, tuple) else (target, name)
+        return getattr(importlib.import_module(module), attr)
     raise AttributeError(f"module 'camchar.synth' has no attribute {name!r}")
