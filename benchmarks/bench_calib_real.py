@@ -11,7 +11,8 @@ the fisheye and splined models. Exits 0 (a set that fails prints its message).
     .venv/bin/python benchmarks/bench_calib_real.py [--quick] [--cache DIR] [SET ...]
 
 ``--cache DIR`` keeps each set's detections (``DIR/<set>.json``) so a rerun skips detection.
-``--quick`` uses at most 10 views per set.
+``--quick`` uses at most 10 views per set; ``--full`` every image of the two large sets (lo3,
+gopro), of which by default every second image is used to stay within 2 minutes.
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ from camchar.targets import Board
 
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 QUICK = "--quick" in sys.argv
+FULL = "--full" in sys.argv
+#: Large-image sets subsampled (every n-th image) unless --full.
+STRIDE = {"lo3-iphone-12x12": 2, "gopro-hero3-fisheye": 2}
 FISHEYE_MODELS = ["heikkila", "fisheye", "mrcal-splined"]
 ORDINARY_MODELS = ["heikkila", "poly3", "opencv5", "opencv8"]
 
@@ -64,6 +68,8 @@ def detections(key, cache: Path | None):
     if f is not None and f.is_file():
         return load_detections(f), 0.0
     paths = sorted((REAL / folder).glob(pattern))
+    if not FULL and key in STRIDE:
+        paths = paths[::STRIDE[key]]
     if QUICK:
         paths = paths[:10]
     t0 = time.perf_counter()
@@ -100,7 +106,9 @@ def opencv_direct(fr):
                 | cv2.fisheye.CALIB_FIX_SKEW,
                 criteria=(cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 200, 1e-12))
         except cv2.error as e:
-            return None, None, f"fisheye.calibrate failed ({str(e).strip().splitlines()[-1][:60]})"
+            msg = str(e).strip().splitlines()[-1]
+            msg = msg.split("error:", 1)[-1].strip()
+            return None, None, f"fisheye.calibrate from a guess 10 % off camchar's fx failed ({msg[:90]})"
         return rms, K, "fisheye.calibrate from a guess 10 % off camchar's fx"
     return None, None, ""
 
@@ -117,7 +125,8 @@ def run(key, cache):
         return
     dets, t_det = detections(key, cache)
     counts = {k: v for k, v in dets.counts().items() if v}
-    print(f"   detection: {len(dets.views)} images, {counts}" + (f", {t_det:.1f} s" if t_det else " (cached)"))
+    sub = "" if FULL or key not in STRIDE else f" (every {STRIDE[key]}nd image; --full for all)"
+    print(f"   detection: {len(dets.views)} images{sub}, {counts}" + (f", {t_det:.1f} s" if t_det else " (cached)"))
     t0 = time.perf_counter()
     try:
         data, rejected = from_detections(dets, folder)
