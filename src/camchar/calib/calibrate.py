@@ -372,17 +372,19 @@ POLY_SYSTEMATIC_WARN_PX = 0.3
 
 
 def _poly_systematic(res: CalibrationResult) -> None:
-    """Estimate each polynomial fit's systematic error against the best pixel-residual model.
+    """Estimate each polynomial fit's systematic error against a pixel-residual reference model
+    (Heikkilä's when fitted, else the pixel model with the lowest RMS).
 
     Two figures: the RMS per point beyond the reference's (``sqrt(rms^2 - rms_ref^2)``: the
-    reference's residual stands for the noise floor) and the RMS projection difference from the
-    reference over the observed cells. Above :data:`POLY_SYSTEMATIC_WARN_PX` a warning suggests
-    a higher order.
+    reference's residual stands for the noise floor) and the RMS projection difference of the
+    rays from the reference's over the observed cells (mrcal-style, a rotation fitted; at close
+    range it also holds what the board poses absorbed, so it can exceed the first figure). Above
+    :data:`POLY_SYSTEMATIC_WARN_PX` a warning suggests a higher order.
     """
     pix = {n: f for n, f in res.fits.items() if f.kind == "pixel"}
     if not pix:
         return
-    ref = min(pix, key=lambda n: pix[n].rms_per_point_px)
+    ref = "heikkila" if "heikkila" in pix else min(pix, key=lambda n: pix[n].rms_per_point_px)
     r0 = pix[ref].rms_per_point_px
     diffs = {(d["a"], d["b"]): d for d in res.model_diff}
     for name, fr in res.fits.items():
