@@ -76,23 +76,52 @@ def camchar_library(paths, out: Path, cv: bool):
     return res, t, time.perf_counter() - t0
 
 
-def detector_cost(paths, n=6):
-    """Per-image cost (one thread) of plain SB, of SB with camchar's flags, and of camchar's detector."""
-    from camchar.detect.chessboard import SB_FLAGS, detect_chessboard
+def detector_cost(folder: Path, paths, n=12):
+    """Per image (one thread): time and corner error against the rendering's truth of plain SB,
+    camchar's detector (SB with EXHAUSTIVE|ACCURACY|NORMALIZE + symmetry refinement), and SB
+    with flags 0 (EXHAUSTIVE when that fails) + the same symmetry refinement (what detection could cost)."""
+    from camchar.detect.chessboard import detect_chessboard
+    from camchar.detect.ordering import canonical_order
+    from camchar.detect.refine import CORNER_REFINERS, neighbour_spacing_px
+    from camchar.synth import load_truth
+
+    truth = {v["image"]: np.asarray(v["pixels"], float) for v in load_truth(folder).views}
+
+    def sb(g, flags):
+        ok, c = cv2.findChessboardCornersSB(g, (BOARD.cols, BOARD.rows), flags=flags)
+        return c.reshape(-1, 2).astype(float) if ok else None
+
+    def sb_sym(g):
+        px = sb(g, 0)
+        if px is None:
+            px = sb(g, cv2.CALIB_CB_EXHAUSTIVE)
+        if px is None:
+            return None
+        rad = np.clip(0.3 * neighbour_spacing_px(BOARD, px), 1.5, 5.0)
+        return canonical_order(BOARD, CORNER_REFINERS["symmetric"](g, px, rad), g)
+
+    def camchar(g):
+        d = detect_chessboard(g, BOARD.cols, BOARD.rows)
+        return d.pixels if d.status == "found" else None
 
     nt = cv2.getNumThreads()
     cv2.setNumThreads(1)
-    ims = [cv2.imread(str(p), cv2.IMREAD_GRAYSCALE) for p in paths[:n]]
+    ims = [(p.name, cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)) for p in paths[:n]]
     out = {}
-    for label, f in (("plain SB (flags 0)", lambda g: cv2.findChessboardCornersSB(g, (9, 6))),
-                     ("SB EXHAUSTIVE|ACCURACY|NORMALIZE (camchar's)", lambda g: cv2.findChessboardCornersSB(
-                         g, (9, 6), flags=SB_FLAGS)),
-                     ("camchar detect_chessboard (SB + symmetry refinement + ordering)",
-                      lambda g: detect_chessboard(g, 9, 6))):
-        t0 = time.perf_counter()
-        for g in ims:
-            f(g)
-        out[label] = (time.perf_counter() - t0) / len(ims)
+    for label, f in (("plain SB (flags 0), no refinement", lambda g: sb(g, 0)),
+                     ("camchar detect_chessboard (SB EXHAUSTIVE|ACCURACY|NORMALIZE + symmetry)", camchar),
+                     ("SB flags 0 (EXHAUSTIVE on failure), no ACCURACY, + camchar symmetry refinement", sb_sym)):
+        errs, t0 = [], time.perf_counter()
+        for name, g in ims:
+            px = f(g)
+            if px is not None and px.shape == truth[name].shape:
+                e = np.linalg.norm(px - truth[name], axis=1)
+                if np.median(e) > 5:  # SB's own corner order can be reversed
+                    e = np.linalg.norm(px[::-1] - truth[name], axis=1)
+                errs.append(e)
+        dt = (time.perf_counter() - t0) / len(ims)
+        rms = float(np.sqrt(np.mean(np.concatenate(errs) ** 2))) if errs else float("nan")
+        out[label] = (dt, rms, len(errs))
     cv2.setNumThreads(nt)
     return out
 
@@ -131,7 +160,7 @@ def main():
     print(f"== plain serial OpenCV (SB + calibrateCamera, 5 params): {t_cv:.2f} s, {n} views, RMS {rms:.3f} px, "
           f"fx {K[0, 0]:.1f} cx {K[0, 2]:.1f} cy {K[1, 2]:.1f}")
 
-    for cv in (False, True):
+    for cv in (True, False):
         res, parts, t_lib = camchar_library(paths, base / ("out-cv" if cv else "out"), cv)
         label = "with" if cv else "without"
         print(f"== camchar library pipeline, models {MODELS}, {label} cross-validation: {t_lib:.2f} s "
@@ -142,9 +171,15 @@ def main():
         print(f"    opencv5 fx {o5[0]:.1f} cx {o5[2]:.1f} cy {o5[3]:.1f}; RMS/pt {res.fits['opencv5'].rms_per_point_px:.3f} "
               f"px; {res.data_summary['n_views_used']} views")
 
-    print("== where detection time goes (per image, one thread):")
-    for k, v in detector_cost(paths).items():
-        print(f"    {k}: {v * 1e3:.0f} ms")
+    print("== where detection time goes (per image, one thread; corner error against the rendering's truth):")
+    cost = detector_cost(folder, paths)
+    for k, (dt, rms, nf) in cost.items():
+        print(f"    {k}: {dt * 1e3:.0f} ms, RMS corner error {rms:.3f} px ({nf} views)")
+    dt_fast = list(cost.values())[2][0]
+    rest = sum(v for k, v in parts.items() if not k.startswith("detect") and not k.startswith("  "))
+    proj = len(paths) * dt_fast / 2 + rest
+    print(f"    projected camchar total with the ACCURACY flag dropped (2 workers, no cross-validation): "
+          f"{proj:.2f} s -> ratio {proj / t_cv:.2f}x")
     for extra, label in ((("--no-cv",), "--no-cv"),):
         dt, code = cli_subprocess(folder, base / "cli", extra)
         print(f"== camchar calibrate as a subprocess, {label}: {dt:.2f} s (incl. interpreter start and imports), "
