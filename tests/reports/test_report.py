@@ -131,6 +131,18 @@ def test_files_directly_in_results_folder_are_found(results_dir, tmp_path):
     assert [c.name for c in res.calibrations] == ["calibration"] and res.calibrations[0].detections is not None
 
 
+def test_result_folders_with_any_names_are_found(results_dir, colour_only, tmp_path):
+    # users pick their own --out names: `calibrate --out cal`, `colour analyse --out leds-2026`
+    root = tmp_path / "mine"
+    shutil.copytree(results_dir / "calibration", root / "cal")
+    shutil.copytree(results_dir / "calibration", root / "calibration-dots")
+    shutil.copytree(colour_only / "colour", root / "leds-2026")
+    res = load_results(root)
+    assert sorted(c.name for c in res.calibrations) == ["cal", "calibration-dots"]
+    assert res.colour is not None and res.colour_path.parent.name == "leds-2026"
+    assert res.visibility is None and not res.skipped
+
+
 def test_skipped_json_from_a_pipeline_is_listed(results_dir, tmp_path):
     (results_dir / "skipped.json").write_text(json.dumps({"schema": "camchar.skipped/1", "skipped": [
         {"part": "visibility", "reason": "camchar.atmosphere has no led choose yet"}]}))

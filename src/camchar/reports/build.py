@@ -71,8 +71,8 @@ def build_report(results_dir: str | Path, out: str | Path, title: str | None = N
     out = check_writable(Path(out), force)
     res = results if results is not None else load_results(results_dir)
     if res.empty and not res.skipped:
-        raise InputError("no camchar result files here (expected calibration/calibration.json, "
-                         "colour/colour.json or visibility/visibility.json)", res.root)
+        raise InputError("no camchar result files here or one folder down (expected calibration.json, "
+                         "colour.json or visibility.json, as written by calibrate, colour analyse and led choose --out)", res.root)
     title = title or f"Camera characterisation: {Path(res.root).resolve().name}"
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)

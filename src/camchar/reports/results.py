@@ -130,11 +130,14 @@ def _check_calibration(d: dict) -> str | None:
     return None
 
 
-def _find(root: Path, sub: str, filename: str) -> Path | None:
-    for p in (root / sub / filename, root / filename):
-        if p.is_file():
-            return p
-    return None
+def _candidates(root: Path, filename: str, preferred: str) -> list[Path]:
+    """``root/filename``, then ``root/<preferred>/filename``, then any other immediate subfolder's.
+
+    Users name their output folders as they like (``--out cal``), so the report looks for each
+    result file by name one level down, not only in the demo's folder names.
+    """
+    subs = sorted((p for p in root.iterdir() if p.is_dir()), key=lambda p: (not p.name.startswith(preferred), p.name))
+    return [p for p in [root / filename] + [d / filename for d in subs] if p.is_file()]
 
 
 def load_results(root: str | Path) -> Results:
@@ -151,14 +154,10 @@ def load_results(root: str | Path) -> Results:
     res = Results(root=root)
     sk = res.skipped
 
-    cal_paths: list[tuple[str, Path]] = []
-    if (root / "calibration.json").is_file():
-        cal_paths.append(("calibration", root / "calibration.json"))
-    for sub in sorted(root.glob("calibration*/"), key=lambda p: (p.name != "calibration", p.name)):
-        f = sub / "calibration.json"
-        if f.is_file():
-            cal_paths.append((sub.name, f))
-        elif sub.is_dir():
+    cal_paths = [(f.parent.name if f.parent != root else "calibration", f)
+                 for f in _candidates(root, "calibration.json", "calibration")]
+    for sub in sorted(root.glob("calibration*/")):
+        if sub.is_dir() and not (sub / "calibration.json").is_file():
             sk.append(Skipped(sub.name, "folder has no calibration.json", str(sub)))
     for name, f in cal_paths:
         d = _read_json(f, name, SCHEMAS["calibration"], sk)
@@ -181,7 +180,10 @@ def load_results(root: str | Path) -> Results:
         res.calibrations.append(cr)
 
     for part in ("colour", "visibility"):
-        f = _find(root, part, f"{part}.json")
+        found = _candidates(root, f"{part}.json", part)
+        for extra in found[1:]:
+            sk.append(Skipped(part, f"another {part}.json; the report shows {found[0]}", str(extra)))
+        f = found[0] if found else None
         if f is not None:
             d = _read_json(f, part, SCHEMAS[part], sk)
             setattr(res, part, d)

@@ -66,13 +66,23 @@ def mission_sentence(vis: dict) -> str:
             f"{i.get('snr_threshold', '—')} and contrast >= {i.get('clutter_contrast', '—')}.")
 
 
-def _loglog(ax, x, curves: dict, xlabel: str, ylabel: str, title: str, mark_x=None):
+def _loglog(ax, x, curves: dict, xlabel: str, ylabel: str, title: str, mark_x=None, logx: bool = False):
+    x = np.asarray(x, float)
+    zeros = []
     for k, (name, v) in enumerate(curves.items()):
         y = np.asarray(v, float)
         ax.plot(x, np.where(y > 0, y, np.nan), "o-", ms=2.5, lw=0.9, color=f"C{k}", label=name)
-        zero = y <= 0
-        if zero.any():  # never detected there: marked on the axis, not dropped silently
-            ax.plot(np.asarray(x)[zero], np.full(zero.sum(), 0.0), "x", ms=3, color=f"C{k}", clip_on=False)
+        if (y <= 0).any():
+            zeros.append((k, y <= 0))
+    if logx:
+        ax.set_xscale("log")
+    any_positive = any(np.any(np.asarray(v, float) > 0) for v in curves.values())
+    if any_positive:
+        ax.set_yscale("log")
+    # never detected there: marked on the bottom axis, not dropped silently
+    bottom = ax.get_ylim()[0]
+    for k, zero in zeros:
+        ax.plot(x[zero], np.full(zero.sum(), bottom), "x", ms=3, color=f"C{k}", clip_on=False)
     if mark_x is not None:
         ax.axvline(mark_x, color="0.4", lw=0.6, ls="--")
     ax.set_xlabel(xlabel)
@@ -124,13 +134,10 @@ def section_visibility(doc, res) -> None:
         if alt.get("max_range_m"):
             _loglog(axs[0], alt["altitude_km"], alt["max_range_m"], "altitude (km)", "max detection range (m)",
                     f"background {(inp.get('background') or {}).get('name', '?')}", inp.get("altitude_km"))
-            axs[0].set_yscale("log")
         if bgc.get("max_range_m"):
             _loglog(axs[1], bgc["luminance_cd_m2"], bgc["max_range_m"], "background luminance (cd/m$^2$)",
                     "max detection range (m)", f"altitude {inp.get('altitude_km', '?')} km",
-                    (inp.get("background") or {}).get("luminance_cd_m2"))
-            axs[1].set_xscale("log")
-            axs[1].set_yscale("log")
+                    (inp.get("background") or {}).get("luminance_cd_m2"), logx=True)
         if alt.get("max_range_m"):
             h, rows = range_table(alt, "altitude_km", "{:g} km")
             doc.table(h, rows, size=6.5, caption="Detection range (m) against altitude "
