@@ -47,7 +47,6 @@ Examples
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -55,6 +54,7 @@ import numpy as np
 
 from camchar.colour.features import FEATURES, feature_map, scaled_rgb
 from camchar.errors import InputError
+from camchar.io.jsonfile import read_json
 
 __all__ = ["Blob", "Detector", "find_leds", "detect_leds", "measure_blobs", "load_detector", "save_detector",
            "DETECTOR_SCHEMA", "blob_rect"]
@@ -130,12 +130,7 @@ def save_detector(path: str | Path, det: Detector, force: bool = False) -> Path:
 def load_detector(path: str | Path) -> Detector:
     """Read a detector file (errors name the file)."""
     path = Path(path)
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON ({e.msg})", path, e.lineno) from None
+    d = read_json(path)
     return Detector.from_dict(d, path)
 
 

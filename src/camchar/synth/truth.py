@@ -47,7 +47,6 @@ True
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +56,7 @@ from camchar.calib import CameraModel, model_from_dict
 from camchar.errors import InputError
 from camchar.synth.poses import Pose, project_board_points
 from camchar.targets import Board
+from camchar.io.jsonfile import read_json
 
 __all__ = ["TRUTH_SCHEMA", "feature_truth", "dot_centroids", "SynthTruth", "load_truth", "PIXEL_CONVENTION"]
 
@@ -202,10 +202,5 @@ def load_truth(path: str | Path) -> SynthTruth:
     path = Path(path)
     if path.is_dir():
         path = path / "truth.json"
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON ({e.msg})", path, e.lineno) from None
+    d = read_json(path)
     return SynthTruth.from_dict(d, path)
