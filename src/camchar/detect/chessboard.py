@@ -34,7 +34,7 @@ import cv2
 import numpy as np
 
 from camchar.detect.image import to_gray
-from camchar.detect.ordering import canonical_order
+from camchar.detect.ordering import order_with_info
 from camchar.detect.refine import CORNER_REFINERS, neighbour_spacing_px
 from camchar.detect.result import Detection
 from camchar.targets import Board
@@ -98,6 +98,9 @@ def detect_chessboard(image: np.ndarray, cols: int, rows: int, spacing_m: float 
     if refine:
         rad = np.clip(0.3 * neighbour_spacing_px(board, px), 1.5, 5.0)
         px = CORNER_REFINERS[refine](gray, px, rad)
-    px = canonical_order(board, px, gray)
+    px, info = order_with_info(board, px, gray)
+    meta = {"detector": how, "refine": refine or "none"}
+    if info["ambiguous"]:
+        meta["ambiguous_orientation"] = info["ambiguous"]
     return Detection("", "found", "", image_size=size, ids=np.arange(board.n_points), pixels=px,
-                     object_points=board.object_points(), meta={"detector": how, "refine": refine or "none"})
+                     object_points=board.object_points(), meta=meta)

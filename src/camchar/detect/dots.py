@@ -31,7 +31,7 @@ import cv2
 import numpy as np
 
 from camchar.detect.image import to_gray
-from camchar.detect.ordering import canonical_order
+from camchar.detect.ordering import grid_inconsistency, order_with_info
 from camchar.detect.refine import DOT_REFINERS
 from camchar.detect.result import Detection
 from camchar.errors import InputError
@@ -75,20 +75,34 @@ def detect_dots(image: np.ndarray, board: Board, refine: str | None = "centroid"
         gray = 255 - gray
     size = (gray.shape[1], gray.shape[0])
     flags = cv2.CALIB_CB_ASYMMETRIC_GRID if board.pattern == "acircles" else cv2.CALIB_CB_SYMMETRIC_GRID
-    ok, centres, how = False, None, ""
+    px, how, rejected = None, "", []
     # plain grid search first; clustering copes better with strong perspective and
-    # distortion; relaxed blob filters last (small or very foreshortened dots)
+    # distortion; relaxed blob filters last (small or very foreshortened dots). A grid that
+    # findCirclesGrid reports found but whose geometry is impossible (it can return
+    # duplicated centres on strongly foreshortened views) is rejected and the next tried.
     for how, extra, kw in (("findCirclesGrid", 0, {}),
                            ("findCirclesGrid(clustering)", cv2.CALIB_CB_CLUSTERING, {}),
                            ("findCirclesGrid(relaxed blobs)", 0, {"blobDetector": _blob_detector()})):
         ok, centres = cv2.findCirclesGrid(gray, (board.cols, board.rows), flags=flags | extra, **kw)
-        if ok and centres is not None and len(centres) == board.n_points:
-            break
-    if not ok or centres is None or len(centres) != board.n_points:
-        return Detection("", "not-found", f"no {board.cols}x{board.rows} {board.pattern} grid found "
-                         f"(check --cols/--rows)", image_size=size)
-    px = canonical_order(board, centres.reshape(-1, 2).astype(float))
+        if not ok or centres is None or len(centres) != board.n_points:
+            continue
+        why = grid_inconsistency(board, centres.reshape(-1, 2))
+        if why:
+            rejected.append(f"{how}: {why}")
+            continue
+        px = centres.reshape(-1, 2).astype(float)
+        break
+    if px is None:
+        reason = (f"no {board.cols}x{board.rows} {board.pattern} grid found (check --cols/--rows)"
+                  if not rejected else "; ".join(rejected))
+        return Detection("", "not-found", reason, image_size=size)
+    px, info = order_with_info(board, px)
     if refine:
         px = DOT_REFINERS[refine](gray, board, px)
+    meta = {"detector": how, "refine": refine or "none"}
+    if rejected:
+        meta["rejected"] = rejected
+    if info["ambiguous"]:
+        meta["ambiguous_orientation"] = info["ambiguous"]
     return Detection("", "found", "", image_size=size, ids=np.arange(board.n_points), pixels=px,
-                     object_points=board.object_points(), meta={"detector": how, "refine": refine or "none"})
+                     object_points=board.object_points(), meta=meta)

@@ -19,6 +19,17 @@ every detection into one canonical order, by these rules:
    (rows run left to right; feature 0 is then near the top-left for a roll within
    +/- 90 degrees).
 
+Rule 4 cannot be decided from one image when board +x runs nearly vertically in the image
+(a roll near +/- 90 degrees): the candidates' x components are then nearly equal and
+opposite. :func:`order_with_info` reports that case (``ambiguous`` with a reason) so
+detectors can flag the view ("ambiguous orientation") instead of silently returning an order
+that may be the other one. For calibrating intrinsics either labelling is self-consistent
+(it is the same board seen in a pose turned 180 degrees about its normal).
+
+Detectors of symmetric grids (``cv2.findCirclesGrid``) can also return a corrupt grid on
+strongly foreshortened views (duplicated centres, a sheared labelling); no relabelling
+fixes that, so :func:`grid_inconsistency` checks the grid's geometry first.
+
 Examples
 --------
 >>> import numpy as np
@@ -35,7 +46,12 @@ import numpy as np
 
 from camchar.targets import Board
 
-__all__ = ["symmetry_permutations", "canonical_order", "affine_axes"]
+__all__ = ["symmetry_permutations", "canonical_order", "order_with_info", "affine_axes",
+           "grid_inconsistency", "AMBIGUOUS_ALONG_X"]
+
+#: Rule 4 is called ambiguous when the chosen labelling's board +x has an image-x component
+#: (cosine to image +x) below this: within ~10 degrees of vertical.
+AMBIGUOUS_ALONG_X = 0.17
 
 
 def _is_isometry(a: np.ndarray, b: np.ndarray) -> bool:
@@ -89,8 +105,72 @@ def _corner_square_darkness(image: np.ndarray, board: Board, px: np.ndarray) -> 
     return float(image[r - 1:r + 2, c - 1:c + 2].mean())
 
 
+def _lines(board: Board, g: np.ndarray) -> list[np.ndarray]:
+    """Triples of equally spaced, collinear board features as ``(3, K, 2)`` arrays of ``g``."""
+    # acircles: a column zigzags, rows two apart line up
+    k = 2 if board.pattern == "acircles" else 1
+    out = []
+    if board.cols >= 3:
+        out.append(np.stack([g[:, :-2], g[:, 1:-1], g[:, 2:]]).reshape(3, -1, g.shape[-1]))
+    if board.rows >= 2 * k + 1:
+        out.append(np.stack([g[:-2 * k], g[k:-k], g[2 * k:]]).reshape(3, -1, g.shape[-1]))
+    return out
+
+
+def grid_inconsistency(board: Board, pixels: np.ndarray, max_turn_deg: float = 35.0,
+                       max_step_ratio: float = 2.5) -> str:
+    """Why ``pixels`` cannot be an image of the board's grid, or ``""`` when it can.
+
+    Along every row and column of the board, consecutive steps between neighbouring
+    features must keep their direction (turn below ``max_turn_deg``) and length (ratio
+    below ``max_step_ratio``): perspective and lens distortion change them gradually.
+    Duplicated or swapped features break this.
+
+    Parameters
+    ----------
+    board : Board
+    pixels : (N, 2) ndarray
+        Features in the board's row-major order.
+
+    Returns
+    -------
+    reason : str
+
+    Examples
+    --------
+    >>> b = Board("dots", 3, 3, 0.01)
+    >>> px = b.object_points()[:, :2] * 1000
+    >>> grid_inconsistency(b, px)
+    ''
+    >>> px[4] = px[5]                   # a centre reported twice
+    >>> grid_inconsistency(b, px)
+    'grid features repeated or out of order (step turns or changes length along a row or column)'
+    """
+    g = np.asarray(pixels, dtype=float).reshape(board.rows, board.cols, 2)
+    cos_min = np.cos(np.radians(max_turn_deg))
+    for p0, p1, p2 in _lines(board, g):
+        a, b = p1 - p0, p2 - p1
+        la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+        if np.any(la < 1e-6) or np.any(lb < 1e-6):
+            return "grid features repeated or out of order (step turns or changes length along a row or column)"
+        ratio = np.maximum(la / lb, lb / la)
+        cos = np.einsum("ij,ij->i", a, b) / (la * lb)
+        if np.any(ratio > max_step_ratio) or np.any(cos < cos_min):
+            return "grid features repeated or out of order (step turns or changes length along a row or column)"
+    return ""
+
+
 def canonical_order(board: Board, pixels: np.ndarray, image: np.ndarray | None = None) -> np.ndarray:
     """Reorder a full-grid detection into the canonical labelling (see module docstring).
+
+    As :func:`order_with_info`, without the information.
+    """
+    return order_with_info(board, pixels, image)[0]
+
+
+def order_with_info(board: Board, pixels: np.ndarray,
+                    image: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+    """Reorder a full-grid detection into the canonical labelling, saying how it was decided.
 
     Parameters
     ----------
@@ -104,6 +184,17 @@ def canonical_order(board: Board, pixels: np.ndarray, image: np.ndarray | None =
     -------
     pixels : (N, 2) ndarray
         ``pixels[i]`` is feature ``i`` of ``board.object_points()``.
+    info : dict
+        ``rule`` (``"unique"``, ``"mirror"``, ``"colour"`` or ``"along-x"``), ``along_x``
+        (cosine between the chosen board +x and image +x, rule 4 only) and ``ambiguous``:
+        a reason string when rule 4 could not tell the candidates apart, else ``""``.
+
+    Examples
+    --------
+    >>> b = Board("dots", 3, 2, 0.01)
+    >>> px = b.object_points()[:, :2] @ [[0, 1], [-1, 0]] * 1000 + 50   # +x along image +y
+    >>> order_with_info(b, px)[1]["ambiguous"]
+    'ambiguous orientation: board +x within 10 degrees of image vertical (|cos| = 0.00)'
     """
     pixels = np.asarray(pixels, dtype=float).reshape(-1, 2)
     cands = []
@@ -113,16 +204,22 @@ def canonical_order(board: Board, pixels: np.ndarray, image: np.ndarray | None =
         if np.linalg.det(A) > 0:
             cands.append(q)
     if not cands:  # a mirror-image view (board seen from behind): keep the detector's order
-        return pixels
+        return pixels, {"rule": "mirror", "ambiguous": ""}
     if len(cands) == 1:
-        return cands[0]
+        return cands[0], {"rule": "unique", "ambiguous": ""}
     if board.pattern == "chessboard" and (board.cols + board.rows) % 2 == 1 and image is not None:
         dark = [_corner_square_darkness(image, board, q) for q in cands]
         if np.all(np.isfinite(dark)):
-            return cands[int(np.argmin(dark))]
+            return cands[int(np.argmin(dark))], {"rule": "colour", "ambiguous": ""}
 
     def along_x(q):
         a = affine_axes(board, q)[:, 0]
         return a[0] / (np.linalg.norm(a) + 1e-300)
 
-    return max(cands, key=along_x)
+    scores = [along_x(q) for q in cands]
+    best = int(np.argmax(scores))
+    ambiguous = ""
+    if scores[best] < AMBIGUOUS_ALONG_X:
+        ambiguous = (f"ambiguous orientation: board +x within 10 degrees of image vertical "
+                     f"(|cos| = {abs(scores[best]):.2f})")
+    return cands[best], {"rule": "along-x", "along_x": float(scores[best]), "ambiguous": ambiguous}
