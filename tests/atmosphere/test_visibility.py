@@ -85,7 +85,7 @@ def test_clutter_term_decides_for_a_faint_point_on_a_bright_unsaturated_sky():
 def test_required_intensity_round_trip():
     bg = get_background("overcast")
     req = required_intensity(RED, 120.0, 1.0, MV, bg, with_range=False)
-    assert req.feasible
+    assert req.achievable
     scale = req.required_radiant_W_sr / RED.radiant_intensity_W_sr
     d = detect(RED, 120.0, 1.0, MV, bg, intensity_scale=scale)
     assert d.margin == pytest.approx(1.0, rel=1e-6)
@@ -94,7 +94,7 @@ def test_required_intensity_round_trip():
 
 def test_choose_led_ranks_by_power_and_recommends():
     table, rec = choose_led(5.0, 300.0, MV, get_background("day"))
-    powers = [r["required_electrical_W"] for r in table if r["feasible"]]
+    powers = [r["required_electrical_W"] for r in table if r["achievable"]]
     assert powers == sorted(powers) and len(powers) >= 5
     assert rec.startswith("Use " + table[0]["led"])
     # the Eyecam has no response at 850 nm: near-IR cannot be chosen for it
@@ -105,7 +105,7 @@ def test_choose_led_ranks_by_power_and_recommends():
 
 def test_no_led_against_a_saturating_background():
     table, rec = choose_led(0.0, 10.0, EYECAM, get_background("sunlit-cloud"))
-    assert not any(r["feasible"] for r in table)
+    assert not any(r["achievable"] or r["feasible"] for r in table)
     assert rec.startswith("No LED")
 
 

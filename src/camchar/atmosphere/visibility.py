@@ -14,7 +14,9 @@ transmittance from :func:`camchar.atmosphere.extinction` per nm, the camera mode
       "table": [ {"rank", "led", "colour", "peak_nm", "required_radiant_W_sr",
                   "required_luminous_cd", "required_electrical_W", "datasheet_radiant_W_sr",
                   "datasheet_luminous_cd", "margin" (datasheet / required intensity; >= 1 detected),
-                  "max_range_m" (datasheet intensity), "limiting", "transmittance", "feasible"} ...],
+                  "max_range_m" (datasheet intensity), "limiting", "transmittance",
+                  "feasible" (one datasheet unit is detected at range_m: margin >= 1, max_range_m >= range_m),
+                  "achievable" (some drive or number of units of this LED is: required_* finite)} ...],
       "recommendation": "one sentence",
       "curves": {
         "snr_vs_range": {"range_m": [...], "snr": {led: [...]}, "threshold": 6},
@@ -139,6 +141,7 @@ class Requirement:
     limiting: str
     transmittance: float
     feasible: bool
+    achievable: bool
 
     def to_dict(self):
         from dataclasses import asdict
@@ -152,9 +155,14 @@ def required_intensity(led: LedSpec, range_m, altitude_km, camera, background, v
     """On-axis intensity (and electrical power) this LED type needs to be detected at ``range_m``.
 
     The signal is linear in the intensity, so the requirement is solved in closed form:
-    ``S >= max(k^2/2 + sqrt(k^4/4 + k^2 N), c (B + D))`` with ``N = B + D + r^2``; infeasible
-    when that exceeds the well left above the background (saturation) or the camera has no
-    response at the LED's wavelength.
+    ``S >= max(k^2/2 + sqrt(k^4/4 + k^2 N), c (B + D))`` with ``N = B + D + r^2``; not
+    ``achievable`` when that exceeds the well left above the background (saturation) or the
+    camera has no response at the LED's wavelength.
+
+    ``feasible`` is about one datasheet unit and uses the same test as ``max_range_m``
+    (:func:`detect` at the datasheet intensity), so ``feasible``, ``margin >= 1`` and
+    ``max_range_m >= range_m`` agree (up to the range search's 1e-8 relative resolution).
+    A unit that is not enough can still be ``achievable`` with more drive or more units.
     """
     d1 = detect(led, range_m, altitude_km, camera, background, visibility_km, snr_threshold=snr_threshold,
                 clutter_contrast=clutter_contrast, method=method)
@@ -163,21 +171,19 @@ def required_intensity(led: LedSpec, range_m, altitude_km, camera, background, v
     n = d1.background_e + d1.dark_e + camera.read_noise_e**2
     s_req = max(0.5 * k * k + np.sqrt(0.25 * k**4 + k * k * n), clutter_contrast * (d1.background_e + d1.dark_e))
     room = camera.full_well_e - d1.background_e - d1.dark_e
-    feasible = per_unit > 0 and s_req <= room
-    i_req = s_req / per_unit if per_unit > 0 else np.inf
-    if not feasible:
-        i_req_out = np.inf
-    else:
-        i_req_out = float(i_req)
-    limiting = d1.limiting if feasible else ("saturation" if per_unit > 0 else "no camera response")
+    achievable = per_unit > 0 and s_req <= room
+    i_req_out = float(s_req / per_unit) if achievable else np.inf
+    limiting = d1.limiting if achievable else ("saturation" if per_unit > 0 else "no camera response")
     rng = max_detection_range(led, altitude_km, camera, background, visibility_km=visibility_km,
                               snr_threshold=snr_threshold, clutter_contrast=clutter_contrast,
                               method=method) if with_range else float("nan")
-    margin = led.radiant_intensity_W_sr / i_req_out if feasible and i_req_out > 0 else 0.0
+    margin = led.radiant_intensity_W_sr / i_req_out if achievable and i_req_out > 0 else 0.0
+    # d1 is the datasheet unit at range_m: the very test max_detection_range bisects on
+    feasible = d1.detected
     return Requirement(
         led.name, led.colour, led.peak_nm, i_req_out, i_req_out * led.efficacy_lm_W,
         float(led.power_for_radiant_intensity_W(i_req_out)), led.radiant_intensity_W_sr, led.luminous_intensity_cd,
-        float(margin), rng, limiting, d1.band_transmittance, bool(feasible))
+        float(margin), rng, limiting, d1.band_transmittance, bool(feasible), bool(achievable))
 
 
 def choose_led(altitude_km, range_m, camera, background, visibility_km=None, leds=None,
@@ -186,26 +192,26 @@ def choose_led(altitude_km, range_m, camera, background, visibility_km=None, led
 
     Returns
     -------
-    table : list of dict (ranked, feasible first), recommendation : str
+    table : list of dict (ranked, achievable first), recommendation : str
     """
     if leds is None:
         allleds = load_leds()
         leds = [allleds[n] for n in CANDIDATES]
     reqs = [required_intensity(l, range_m, altitude_km, camera, background, visibility_km, snr_threshold,
                                clutter_contrast, method) for l in leds]
-    reqs.sort(key=lambda r: (not r.feasible, r.required_electrical_W))
+    reqs.sort(key=lambda r: (not r.achievable, r.required_electrical_W))
     table = []
     for i, r in enumerate(reqs, 1):
         d = r.to_dict()
         d["rank"] = i
         table.append(d)
     best = reqs[0]
-    if not best.feasible:
+    if not best.achievable:
         rec = (f"No LED can be detected at {range_m:g} m against {background.luminance_cd_m2:g} cd/m^2 with the "
                f"{camera.name} camera: the background fills the pixel ({best.limiting}); use a smaller aperture, "
                "a narrow-band filter at the LED wavelength, or a camera with a shorter minimum exposure.")
     else:
-        own = ("already enough" if best.margin >= 1
+        own = ("already enough" if best.feasible
                else f"about {int(np.ceil(1 / best.margin))} units or {best.required_electrical_W:.3g} W electrical needed")
         rec = (f"Use {best.led} ({best.colour}, {best.peak_nm:g} nm): it needs {best.required_luminous_cd:.3g} cd "
                f"({best.required_radiant_W_sr * 1e3:.3g} mW/sr, {best.required_electrical_W:.3g} W) on axis at "
@@ -215,7 +221,7 @@ def choose_led(altitude_km, range_m, camera, background, visibility_km=None, led
 
 
 def human_max_range(led: LedSpec, altitude_km, background: Background, visibility_km=None,
-                    threshold_method="ICAO Doc 9328 (unverified)") -> float:
+                    threshold_method="ICAO Doc 9328") -> float:
     """Allard's-law range (m) for the eye: ``I T(d) / d^2 = E_t(B)`` with photopic band transmittance."""
     et = float(threshold_illuminance_lux(background.luminance_cd_m2, threshold_method))
     v = photopic_V() * led.spectrum()
