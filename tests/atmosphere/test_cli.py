@@ -108,3 +108,12 @@ def test_led_range_and_bad_inputs(tmp_path):
     assert r.exit_code == 2 and "leds.yaml" in r.output
     r = run("led", "choose", "--altitude-km", 0, "--range-m", -5)
     assert r.exit_code == 2 and "positive" in r.output
+
+
+def test_led_choose_says_whether_one_unit_is_enough():
+    # overcast, 1 km, 50 m with the Eyecam: one L-53SRC-DW falls short (margin < 1, range < 50 m)
+    r = runner.invoke(app, ["led", "choose", "--altitude-km", "1", "--range-m", "50", "--background", "overcast"])
+    assert r.exit_code == 0, r.output
+    row = next(line for line in r.output.splitlines() if "L-53SRC-DW" in line)
+    assert "needs 2 units" in row
+    assert any("detected" in line and "hp-red-630" in line for line in r.output.splitlines())

@@ -32,6 +32,15 @@ _SNR = typer.Option(6.0, "--snr", help="SNR threshold for detection.")
 _CLUT = typer.Option(0.05, "--clutter-contrast", help="Minimum point/background contrast (clutter term).")
 
 
+def _verdict(row: dict) -> str:
+    """Whether one datasheet unit does the job, else how many it takes (or that none will)."""
+    if row.get("feasible"):
+        return "detected"
+    if row.get("achievable") and row.get("margin", 0) > 0:
+        return f"needs {int(-(-1 // row['margin']))} units"
+    return "not detectable"
+
+
 @sub.command("choose")
 @handle_errors
 def choose_cmd(
@@ -70,12 +79,12 @@ def choose_cmd(
 
     tab = Table(title=f"{cam.name}, {altitude_km:g} km, {range_m:g} m, background {bg.name} "
                       f"{bg.luminance_cd_m2:g} cd/m^2")
-    for col in ("#", "LED", "nm", "need mW/sr", "need cd", "need W", "margin x", "max range m", "limit"):
-        tab.add_column(col, justify="right" if col not in ("LED", "limit") else "left")
+    for col in ("#", "LED", "nm", "need mW/sr", "need cd", "need W", "margin x", "max range m", "one unit", "limit"):
+        tab.add_column(col, justify="right" if col not in ("LED", "limit", "one unit") else "left")
     for r in table:
         tab.add_row(str(r["rank"]), r["led"], f"{r['peak_nm']:g}", f"{r['required_radiant_W_sr'] * 1e3:.3g}",
                     f"{r['required_luminous_cd']:.3g}", f"{r['required_electrical_W']:.3g}", f"{r['margin']:.2g}",
-                    f"{r['max_range_m']:.3g}", r["limiting"])
+                    f"{r['max_range_m']:.3g}", _verdict(r), r["limiting"])
     console.print(tab)
     info("margin and max range are for one datasheet unit; power assumes intensity proportional to drive and "
          "the LED's own beam (a narrow beam must be pointed at the camera).")
