@@ -23,22 +23,59 @@ def test_finds_rendered_leds_within_0_2_px(camera):
     for seed in (11,):
         for name, scene in experiment2_scenes(seed)[:6]:
             if camera == "eyecam" and name == "0004":
-                continue  # saturated 3-px LEDs: see the next test
+                continue  # 0.4 px disc the renderer quantises: see the next test
             img, truth = render_led_scene(scene, camera, seed=seed)
             errs += _errors(img, truth, find_leds(img))
     assert max(errs) < 0.2, errs
     assert np.mean(errs) < 0.1
 
 
-def test_heavily_saturated_small_leds_bias_bounded():
-    # Eyecam at 2.3 m in room light: a ~4 px clipped top-hat; the centre snaps towards the
-    # pixel grid (documented in camchar.colour.blobs). Bounded, not within 0.2 px.
-    errs = []
+def _light_centre(shape, led):
+    """Centroid of the light the renderer actually put down for ``led`` (its pixel coverage).
+
+    The renderer integrates the disc over pixels before the PSF blur, so for a 0.4 px disc
+    this is the pixel-quantised position, up to ~0.2 px from the nominal one.
+    """
+    from camchar.synth.led_scene import _disc_coverage
+
+    rs, cs, cov = _disc_coverage(shape, led["col"], led["row"], led["radius_px"])
+    rr, cc = np.mgrid[rs, cs]
+    return (cov * cc).sum() / cov.sum(), (cov * rr).sum() / cov.sum()
+
+
+def test_heavily_saturated_small_leds_find_the_rendered_light():
+    # Eyecam at 2.3 m in room light: a 0.4 px disc recorded as a ~4 px clipped blob.
+    errs, nominal = [], []
     for seed in (11, 12):
         name, scene = experiment2_scenes(seed)[4]
         img, truth = render_led_scene(scene, "eyecam", seed=seed)
-        errs += _errors(img, truth, find_leds(img))
-    assert max(errs) < 0.3, errs
+        blobs = find_leds(img)
+        nominal += _errors(img, truth, blobs)
+        for led in truth["leds"]:
+            c, r = _light_centre(img.shape[:2], led)
+            errs.append(min(np.hypot(b.col - c, b.row - r) for b in blobs))
+    assert max(errs) < 0.1, errs
+    assert max(nominal) < 0.25, nominal   # the renderer's own quantisation (see _light_centre)
+
+
+def test_clipped_spots_radial_profile_centre():
+    # Independent image formation: a Gaussian spot integrated over pixels (8 x 8), then
+    # overexposed 20x and clipped; the pixel centroid of the clipped top is pulled to the grid.
+    from camchar.colour.radial import radial_profile_centre
+
+    rng = np.random.default_rng(3)
+    ss, errs, cerrs = 8, [], []
+    for _ in range(8):
+        r0, c0 = 10 + rng.uniform(-0.5, 0.5, 2)
+        y, x = (np.mgrid[0:21 * ss, 0:21 * ss] + 0.5) / ss - 0.5
+        hi = np.exp(-((y - r0) ** 2 + (x - c0) ** 2) / (2 * 1.1**2))
+        img = np.minimum(1.0, 20 * hi.reshape(21, ss, 21, ss).mean(axis=(1, 3)))
+        img = img + rng.normal(0, 0.005, img.shape)
+        rr, cc = np.mgrid[0:21, 0:21]
+        cerrs.append(np.hypot((img * rr).sum() / img.sum() - r0, (img * cc).sum() / img.sum() - c0))
+        errs.append(np.hypot(*np.subtract(radial_profile_centre(img, (10.0, 10.0), 6.0), (r0, c0))))
+    assert max(errs) < 0.05, errs
+    assert max(errs) < max(cerrs)
 
 
 def test_unsaturated_led_on_dark_background():

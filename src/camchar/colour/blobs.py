@@ -15,10 +15,17 @@ of the PSF (cut off by any threshold) still counts, the window is symmetric abou
 For components of 5 pixels or more the centre is then refined to the area centroid of the
 half-level iso-contour (linear interpolation between pixels, ``skimage.measure.find_contours``):
 a saturated LED is a sampled top-hat whose pixel centroid aliases by up to ~0.15 px, while
-its interpolated edge does not. Known limit: a heavily saturated LED only 3-4 px across
-(the Eyecam at 2.3 m) keeps subpixel information only in its one-pixel edge, and the
-centre is pulled towards the pixel grid by up to about 0.2 px (measured on synthetic
-images; a Gaussian fit to the unsaturated skirt did not do better, because of the halo). Pixel convention: ``(col, row)``
+its interpolated edge does not. A clipped blob (a flat top of 6 pixels or more within 3 % of
+its peak) is finally refined by :func:`camchar.colour.radial.radial_profile_centre`: the
+centre about which the window is best described by a free radial profile, which holds for
+any tone curve and any amount of clipping (a face-on LED is rotationally symmetric; the knee,
+gamma and the clip act on pixel values only). It halves the error of large clipped LEDs
+(consumer preset at 0.15 m: max 0.074 -> 0.034 px). On the synthetic Eyecam at 2.3 m
+(LED radius 0.4 px) the remaining ~0.2 px error against the nominal position is in the
+rendered image itself: ``camchar.synth.led_scene`` integrates the LED disc over pixels
+*before* the PSF blur, so a sub-pixel disc's light lands at its pixel-quantised centroid;
+the detector finds that rendered centre of light within 0.05 px.
+Pixel convention: ``(col, row)``
 with the centre of the top-left pixel at (0, 0).
 
 The detector file (``camchar.colour-detector/1``, JSON)::
@@ -34,7 +41,10 @@ Feature values are on RGB scaled to [0, 1] by the white level (see
 References
 ----------
 - van der Walt, S. et al. (2014). scikit-image: image processing in Python. PeerJ 2:e453
-  (``skimage.measure.label``, ``regionprops``).
+  (``skimage.measure.label``, ``regionprops``, ``find_contours``).
+- Parthasarathy, R. (2012). Rapid, accurate particle tracking by calculation of radial
+  symmetry centers. Nature Methods 9, 724-726 (the radial-symmetry centre; see
+  :mod:`camchar.colour.radial` for the profile fit used on clipped blobs).
 
 Examples
 --------
@@ -135,7 +145,8 @@ def load_detector(path: str | Path) -> Detector:
 
 
 def measure_blobs(image: np.ndarray, mask: np.ndarray, min_area_px: int = 1, max_area_px: int = 5000,
-                  max_eccentricity: float = 0.97, grow_px: int = 2) -> list[Blob]:
+                  max_eccentricity: float = 0.97, grow_px: int = 2,
+                  skirt_px: float = 3.0) -> list[Blob]:
     """Blobs of ``mask`` in ``image`` with brightness-weighted subpixel centroids.
 
     Parameters
@@ -149,6 +160,9 @@ def measure_blobs(image: np.ndarray, mask: np.ndarray, min_area_px: int = 1, max
         Shape filter: reject elongated components (LEDs are round).
     grow_px : int
         Margin (pixels) of the disc centroid window beyond the component's equivalent radius.
+    skirt_px : float
+        Margin (pixels) of the radial-profile window of clipped blobs beyond the component's
+        equivalent radius: the unclipped skirt that carries the subpixel information.
 
     Returns
     -------
@@ -195,11 +209,33 @@ def measure_blobs(image: np.ndarray, mask: np.ndarray, min_area_px: int = 1, max
         ccen = _contour_centroid(np.where(free, bright[R0:R1, C0:C1], bg), bg + 0.5 * (peak - bg))
         if ccen is not None and p.area >= 5 and np.hypot(ccen[0] + R0 - cy, ccen[1] + C0 - cx) < 1.0:
             cy, cx = ccen[0] + R0, ccen[1] + C0
+        if _is_clipped(bright[R0:R1, C0:C1][comp], bg):
+            cy, cx = _clipped_centre(bright, lab, p.label, (cy, cx), np.sqrt(p.area / np.pi) + skirt_px)
         out.append(Blob(col=float(cx), row=float(cy),
                         area_px=int(p.area), diameter_px=float(p.equivalent_diameter_area),
                         eccentricity=ecc, peak=float(bright[R0:R1, C0:C1][comp].max()),
                         bbox=(int(c0), int(r0), int(c1 - c0), int(r1 - r0))))
     return sorted(out, key=lambda b: (b.row, b.col))
+
+
+def _is_clipped(values: np.ndarray, bg: float, tol: float = 0.03, min_px: int = 6) -> bool:
+    """A flat top: at least ``min_px`` pixels within ``tol`` of the peak (relative to background)."""
+    peak = float(values.max())
+    return int((values >= peak - tol * (peak - bg)).sum()) >= min_px
+
+
+def _clipped_centre(bright: np.ndarray, lab: np.ndarray, label: int, start_rc, radius_px: float):
+    """Radial-profile fit (:mod:`camchar.colour.radial`) over a disc window around ``start_rc``."""
+    from camchar.colour.radial import radial_profile_centre
+
+    h, w = bright.shape
+    m = int(np.ceil(radius_px)) + 2
+    r0, c0 = max(0, int(start_rc[0]) - m), max(0, int(start_rc[1]) - m)
+    r1, c1 = min(h, int(start_rc[0]) + m + 1), min(w, int(start_rc[1]) + m + 1)
+    sub = lab[r0:r1, c0:c1]
+    row, col = radial_profile_centre(bright[r0:r1, c0:c1], (start_rc[0] - r0, start_rc[1] - c0), radius_px,
+                                     valid=(sub == 0) | (sub == label))
+    return row + r0, col + c0
 
 
 def _contour_centroid(win: np.ndarray, level: float):
