@@ -111,9 +111,13 @@ def test_led_range_and_bad_inputs(tmp_path):
 
 
 def test_led_choose_says_whether_one_unit_is_enough():
+    from camchar.cli.led import _verdict
+
     # overcast, 1 km, 50 m with the Eyecam: one L-53SRC-DW falls short (margin < 1, range < 50 m)
-    r = runner.invoke(app, ["led", "choose", "--altitude-km", "1", "--range-m", "50", "--background", "overcast"])
+    r = run("led", "choose", "--altitude-km", 1, "--range-m", 50, "--background", "overcast", "--json")
     assert r.exit_code == 0, r.output
-    row = next(line for line in r.output.splitlines() if "L-53SRC-DW" in line)
-    assert "needs 2 units" in row
-    assert any("detected" in line and "hp-red-630" in line for line in r.output.splitlines())
+    rows = {row["led"]: row for row in json.loads(r.output)["table"]}
+    kb = rows["L-53SRC-DW"]
+    assert not kb["feasible"] and kb["achievable"] and 0.5 < kb["margin"] < 1 and kb["max_range_m"] < 50
+    assert _verdict(kb) == "needs 2 units"
+    assert rows["hp-red-630"]["feasible"] and _verdict(rows["hp-red-630"]) == "detected"
