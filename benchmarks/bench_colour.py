@@ -15,7 +15,7 @@ import numpy as np
 
 from camchar.colour.blobs import find_leds
 from camchar.colour.features import scaled_rgb
-from camchar.synth.led_scene import _disc_coverage, experiment2_scenes, render_led_scene
+from camchar.synth.led_scene import experiment2_scenes, render_led_scene
 
 
 def opencv_centroids(img):
@@ -36,21 +36,10 @@ def err(points, truth):
     return [min(np.hypot(p[0] - t["col"], p[1] - t["row"]) for p in points) for t in truth["leds"]]
 
 
-def light_err(points, truth, shape):
-    """Error against the centroid of the light the renderer put down (pixel-quantised for tiny discs)."""
-    out = []
-    for t in truth["leds"]:
-        rs, cs, cov = _disc_coverage(shape, t["col"], t["row"], t["radius_px"])
-        rr, cc = np.mgrid[rs, cs]
-        c, r = (cov * cc).sum() / cov.sum(), (cov * rr).sum() / cov.sum()
-        out.append(min(np.hypot(p[0] - c, p[1] - r) for p in points))
-    return out
-
-
 def main():
     rows = []
     for cam in ("eyecam", "consumer"):
-        e_cc, e_light, e_bin, e_grey, t_cc, t_cv = [], [], [], [], 0.0, 0.0
+        e_cc, e_bin, e_grey, t_cc, t_cv = [], [], [], 0.0, 0.0
         for seed in (21, 22):
             for _, scene in experiment2_scenes(seed)[:6]:
                 img, truth = render_led_scene(scene, cam, seed=seed)
@@ -61,13 +50,12 @@ def main():
                 binc, greyc = opencv_centroids(img)
                 t_cv += time.perf_counter() - t0
                 e_cc += err([(b.col, b.row) for b in blobs], truth)
-                e_light += light_err([(b.col, b.row) for b in blobs], truth, img.shape[:2])
                 e_bin += err(binc, truth)
                 e_grey += err(greyc, truth)
-        rows.append((cam, e_cc, e_light, e_bin, e_grey, t_cc, t_cv))
+        rows.append((cam, e_cc, e_bin, e_grey, t_cc, t_cv))
     print(f"{'camera':9s} {'method':22s} {'mean px':>8s} {'max px':>8s}")
-    for cam, e_cc, e_light, e_bin, e_grey, t_cc, t_cv in rows:
-        for name, e in (("camchar find_leds", e_cc), ("  vs rendered light", e_light), ("OpenCV binary CC", e_bin), ("OpenCV grey moments", e_grey)):
+    for cam, e_cc, e_bin, e_grey, t_cc, t_cv in rows:
+        for name, e in (("camchar find_leds", e_cc), ("OpenCV binary CC", e_bin), ("OpenCV grey moments", e_grey)):
             print(f"{cam:9s} {name:22s} {np.mean(e):8.3f} {np.max(e):8.3f}")
         print(f"{cam:9s} time camchar / OpenCV: {t_cc:.3f} s / {t_cv:.3f} s = {t_cc / t_cv:.1f}x")
 

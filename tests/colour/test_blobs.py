@@ -22,40 +22,35 @@ def test_finds_rendered_leds_within_0_2_px(camera):
     errs = []
     for seed in (11,):
         for name, scene in experiment2_scenes(seed)[:6]:
-            if camera == "eyecam" and name == "0004":
-                continue  # 0.4 px disc the renderer quantises: see the next test
             img, truth = render_led_scene(scene, camera, seed=seed)
             errs += _errors(img, truth, find_leds(img))
     assert max(errs) < 0.2, errs
     assert np.mean(errs) < 0.1
 
 
-def _light_centre(shape, led):
-    """Centroid of the light the renderer actually put down for ``led`` (its pixel coverage).
-
-    The renderer integrates the disc over pixels before the PSF blur, so for a 0.4 px disc
-    this is the pixel-quantised position, up to ~0.2 px from the nominal one.
-    """
-    from camchar.synth.led_scene import _disc_coverage
-
-    rs, cs, cov = _disc_coverage(shape, led["col"], led["row"], led["radius_px"])
-    rr, cc = np.mgrid[rs, cs]
-    return (cov * cc).sum() / cov.sum(), (cov * rr).sum() / cov.sum()
+def test_heavily_saturated_small_leds_within_0_2_px():
+    # Eyecam at 2.3 m: a 0.4 px disc recorded as a ~4 px clipped blob, room light and dark
+    errs = []
+    for seed in (11, 12, 13):
+        for name, scene in experiment2_scenes(seed)[4:6]:
+            img, truth = render_led_scene(scene, "eyecam", seed=seed)
+            errs += _errors(img, truth, find_leds(img))
+    assert max(errs) < 0.2, errs
 
 
-def test_heavily_saturated_small_leds_find_the_rendered_light():
-    # Eyecam at 2.3 m in room light: a 0.4 px disc recorded as a ~4 px clipped blob.
-    errs, nominal = [], []
-    for seed in (11, 12):
-        name, scene = experiment2_scenes(seed)[4]
-        img, truth = render_led_scene(scene, "eyecam", seed=seed)
-        blobs = find_leds(img)
-        nominal += _errors(img, truth, blobs)
-        for led in truth["leds"]:
-            c, r = _light_centre(img.shape[:2], led)
-            errs.append(min(np.hypot(b.col - c, b.row - r) for b in blobs))
-    assert max(errs) < 0.1, errs
-    assert max(nominal) < 0.25, nominal   # the renderer's own quantisation (see _light_centre)
+def test_rendered_light_is_centred_on_the_nominal_position():
+    # The renderer blurs before pixel integration, so even a sub-pixel LED's light centroid is
+    # at its nominal position (integrating first would snap it to the pixel centre).
+    from camchar.synth.led_scene import _led_spot
+
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        col, row = 20 + rng.uniform(-0.5, 0.5, 2)
+        rs, cs, spot = _led_spot((41, 41), col, row, 0.4, 1.1)
+        rr, cc = np.mgrid[rs, cs]
+        assert spot.sum() == pytest.approx(np.pi * 0.4**2, rel=1e-3)
+        assert abs((spot * cc).sum() / spot.sum() - col) < 0.01
+        assert abs((spot * rr).sum() / spot.sum() - row) < 0.01
 
 
 def test_clipped_spots_radial_profile_centre():

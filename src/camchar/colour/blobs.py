@@ -20,11 +20,10 @@ its peak) is finally refined by :func:`camchar.colour.radial.radial_profile_cent
 centre about which the window is best described by a free radial profile, which holds for
 any tone curve and any amount of clipping (a face-on LED is rotationally symmetric; the knee,
 gamma and the clip act on pixel values only). It halves the error of large clipped LEDs
-(consumer preset at 0.15 m: max 0.074 -> 0.034 px). On the synthetic Eyecam at 2.3 m
-(LED radius 0.4 px) the remaining ~0.2 px error against the nominal position is in the
-rendered image itself: ``camchar.synth.led_scene`` integrates the LED disc over pixels
-*before* the PSF blur, so a sub-pixel disc's light lands at its pixel-quantised centroid;
-the detector finds that rendered centre of light within 0.05 px.
+(consumer preset at 0.15 m: max 0.074 -> 0.034 px). On the synthetic Experiment-2 scenes
+(``camchar.synth.led_scene``, which blurs each LED before pixel integration as optics do) the
+largest error against the true position is 0.03 px (Eyecam, down to 0.4 px LED radius) and
+0.09 px (consumer); ``benchmarks/bench_colour.py`` prints it beside OpenCV's centroids.
 Pixel convention: ``(col, row)``
 with the centre of the top-left pixel at (0, 0).
 

@@ -15,8 +15,9 @@ camera preset, ``camchar/colour/data/cameras.yaml``). A white wall in room light
 green response of 1; an LED's ``radiance`` is its red response in the same unit (the
 Kingbright L-53SRC-DW is about 1000 times brighter than a room-lit white wall per unit
 area; 300 is used). An LED is a disc (its 5 mm lens at its distance through a pinhole of
-focal length ``focal_px``) rendered with 8 x 8 supersampling at its exact subpixel
-position, then the whole image is blurred by a Gaussian PSF plus a weak wide halo. The
+focal length ``focal_px``) at its exact subpixel position, blurred by the Gaussian PSF on an
+8 x 8 sub-pixel grid and only then integrated over pixels (optics before pixels, as in a
+camera); the rest of the scene is blurred by the same PSF, and a weak wide halo is added. The
 camera then applies channel crosstalk, automatic white balance (grey-world on the room
 illuminant, locked in the dark), automatic exposure (mean green to ``target``, clamped;
 beyond the shutter range it is gain, which raises the noise), Gaussian read + shot noise, a
@@ -206,6 +207,34 @@ def _disc_coverage(shape, col: float, row: float, radius: float, ss: int = 8) ->
     return slice(r0, r1), slice(c0, c1), cov
 
 
+def _led_spot(shape, col: float, row: float, radius: float, sigma_px: float, ss: int = 8):
+    """An LED disc blurred by the optics *before* pixel integration, as a real camera forms it.
+
+    Blurring pixel coverage instead would pull a sub-pixel LED's light to the centre of the
+    pixel it falls in (up to ~0.2 px from its true position). Returns slices and per-pixel
+    coverage (area fraction units: the sum over pixels is the disc area in px^2).
+    """
+    from scipy.ndimage import gaussian_filter
+
+    h, w = shape
+    reach = radius + 4.0 * sigma_px + 1.0
+    r0, r1 = max(0, int(np.floor(row - reach))), min(h, int(np.ceil(row + reach)) + 1)
+    c0, c1 = max(0, int(np.floor(col - reach))), min(w, int(np.ceil(col + reach)) + 1)
+    sub = (np.arange(ss) + 0.5) / ss - 0.5
+    rr = (np.arange(r0, r1)[:, None] + sub[None, :]).reshape(-1)
+    cc = (np.arange(c0, c1)[:, None] + sub[None, :]).reshape(-1)
+    d2 = (rr[:, None] - row) ** 2 + (cc[None, :] - col) ** 2
+    # anti-aliased edge: each sub-sample covered by the fraction of it inside the disc
+    disc = np.clip((radius - np.sqrt(d2)) * ss + 0.5, 0.0, 1.0)
+    if disc.sum() == 0:  # smaller than one sub-sample: a point at the nearest one
+        disc.flat[np.argmin(d2)] = 1.0
+    disc *= np.pi * radius**2 * ss * ss / disc.sum()  # exact area, whatever the sampling
+    if sigma_px > 0:
+        disc = gaussian_filter(disc, sigma_px * ss, mode="constant")
+    spot = disc.reshape(r1 - r0, ss, c1 - c0, ss).mean(axis=(1, 3))
+    return slice(r0, r1), slice(c0, c1), spot
+
+
 def render_led_scene(scene: LEDScene, camera: CameraPreset | str, seed: int | None = 0,
                      exposure: float | None = None) -> tuple[np.ndarray, dict]:
     """Render one image of ``scene`` through ``camera``.
@@ -253,6 +282,7 @@ def render_led_scene(scene: LEDScene, camera: CameraPreset | str, seed: int | No
         truth["samples"].append({"label": s.label, "rect": [x0, y0, max(0, x1 - x0), max(0, y1 - y0)],
                                  "distance_m": s.distance_m})
     led_layer = np.zeros((3, h, w))
+    spots = []
     for led, resp in zip(scene.leds, led_resp):
         f = cam.focal_px / led.distance_m
         col, row = cx + f * led.x_m, cy + f * led.y_m
@@ -260,13 +290,15 @@ def render_led_scene(scene: LEDScene, camera: CameraPreset | str, seed: int | No
         if not (0 <= col <= w - 1 and 0 <= row <= h - 1):
             raise InputError(f"LED {led.label!r} falls outside the {w} x {h} image")
         rs, cs, cov = _disc_coverage((h, w), col, row, radius)
-        led_layer[:, rs, cs] += resp[:, None, None] * cov[None]
+        led_layer[:, rs, cs] += resp[:, None, None] * cov[None]  # for the halo only
+        spots.append((resp, _led_spot((h, w), col, row, radius, cam.psf_sigma_px)))
         truth["leds"].append({"label": led.label, "col": float(col), "row": float(row),
                               "radius_px": float(radius), "distance_m": led.distance_m,
                               "peak_nm": led.peak_nm, "fwhm_nm": led.fwhm_nm, "radiance": led.radiance})
-    raw = raw + led_layer
     sig = cam.psf_sigma_px
-    raw = np.stack([gaussian_filter(ch, sig) for ch in raw])
+    raw = np.stack([gaussian_filter(ch, sig) for ch in raw])  # the extended scene
+    for resp, (rs, cs, spot) in spots:  # LEDs: blurred before pixel integration
+        raw[:, rs, cs] += resp[:, None, None] * spot[None]
     if cam.halo_fraction > 0 and scene.leds:
         raw += cam.halo_fraction * np.stack([gaussian_filter(ch, cam.halo_sigma_px) for ch in led_layer])
 
