@@ -2,10 +2,10 @@
 
 ``detect_chessboard`` tries ``cv2.findChessboardCornersSB`` with
 ``CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY | CALIB_CB_NORMALIZE_IMAGE``. When camchar's own
-symmetry refinement follows (the default), a quick pass with ``CALIB_CB_NORMALIZE_IMAGE``
-alone comes first: the refinement makes SB's costly ``ACCURACY`` stage redundant (same
-corner error against rendered truth, 0.036 px median, at less than half the time), and the
-full flags are used only when the quick pass finds nothing. When SB finds nothing it runs the classic ``cv2.findChessboardCorners`` (adaptive threshold, normalised
+symmetry refinement follows (the default), SB runs with ``CALIB_CB_NORMALIZE_IMAGE`` alone,
+then with ``CALIB_CB_EXHAUSTIVE`` when that finds nothing: the refinement makes SB's costly
+``ACCURACY`` stage redundant (same corner error against rendered truth, 0.036 px median, at
+less than half the time). When SB finds nothing it runs the classic ``cv2.findChessboardCorners`` (adaptive threshold, normalised
 image) followed by ``cv2.cornerSubPix``. The corners are then refined by point symmetry
 (:func:`camchar.detect.refine.refine_corners_symmetric`) and put into the canonical order
 of :mod:`camchar.detect.ordering`.
@@ -45,14 +45,15 @@ from camchar.targets import Board
 __all__ = ["detect_chessboard", "SB_FLAGS", "SB_QUICK_FLAGS", "CLASSIC_FLAGS"]
 
 SB_FLAGS = cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_NORMALIZE_IMAGE
-#: First, cheap SB pass when corners are refined afterwards anyway.
-SB_QUICK_FLAGS = cv2.CALIB_CB_NORMALIZE_IMAGE
-CLASSIC_FLAGS = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+#: SB passes when corners are refined afterwards anyway: cheap first, exhaustive second
+#: (ACCURACY adds nothing after the refinement but doubles the time).
+SB_QUICK_FLAGS = (cv2.CALIB_CB_NORMALIZE_IMAGE, cv2.CALIB_CB_EXHAUSTIVE)
+CLASSIC_FLAGS = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE  # no FAST_CHECK: it rejects boards the full search finds
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-3)
 
 
 def _find(gray, cols, rows, classic, quick_first=False):
-    for flags in ((SB_QUICK_FLAGS, SB_FLAGS) if quick_first else (SB_FLAGS,)):
+    for flags in (SB_QUICK_FLAGS if quick_first else (SB_FLAGS,)):
         ok, corners = cv2.findChessboardCornersSB(gray, (cols, rows), flags=flags)
         if ok and corners is not None and len(corners) == cols * rows:
             return corners.reshape(-1, 2).astype(float), "findChessboardCornersSB"
