@@ -11,8 +11,9 @@ and video frames (``collect_video_frames`` / ``"clip.mp4#frame=120"``), and retu
   of one calibration must come from one camera mode); ties go to the size seen first.
 
 The batch never stops at a bad image. Images are processed by a pool of ``workers``
-processes, each reading its own files; OpenCV's own threading is switched off in workers
-so that two workers use two cores.
+threads, each reading and detecting its own files; OpenCV releases the GIL and its own
+threading is set to one thread per call meanwhile, so two workers use two cores (no
+worker processes: nothing to start or pickle, and no ``__main__`` guard needed in scripts).
 
 Examples
 --------
@@ -27,11 +28,12 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import os
 import re
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
@@ -145,25 +147,17 @@ def detect_one(source: str, board: Board, image: np.ndarray | None = None, optio
     return det
 
 
-def _context():
-    # forkserver: workers fork from a clean server that imported OpenCV once. Plain fork
-    # deadlocks once OpenCV's thread pool has run in the parent; spawn re-imports per worker.
-    # (Like any multiprocessing use, a calling script needs an `if __name__ == "__main__"`
-    # guard; the camchar CLI has one.)
-    import multiprocessing as mp
+class _OneOpenCVThread:
+    """Within the block, OpenCV uses one thread per call: the batch's own threads share the
+    cores instead (OpenCV releases the GIL, so Python threads run its detectors in parallel,
+    with no process start-up and nothing to pickle)."""
 
-    ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload(["camchar.detect.batch"])
-    return ctx
+    def __enter__(self):
+        self._n = cv2.getNumThreads()
+        cv2.setNumThreads(1)
 
-
-def _worker_init():
-    cv2.setNumThreads(1)
-
-
-def _detect_job(args):
-    source, board_dict, options = args
-    return detect_one(source, Board.from_dict(board_dict), options=options)
+    def __exit__(self, *exc):
+        cv2.setNumThreads(self._n)
 
 
 def collect_video_frames(path: str | Path, every: int = 1) -> list[str]:
@@ -242,7 +236,8 @@ def detect_images(
         Files, folders, glob patterns, or ``"video.mp4#frame=N"`` names.
     board : Board
     workers : int
-        Worker processes (1 = in this process). Small batches run in this process.
+        Worker threads (1 = serial, OpenCV's own threading left as it is). Batches smaller
+        than ``2 * workers`` run serially.
     image_size : (int, int), optional
         Expected ``(width, height)``; default: the most common size of the readable images.
     options : dict, optional
@@ -270,11 +265,10 @@ def detect_images(
         # video frames: read once, in order, detected here or in the pool
         use_pool = workers > 1 and total >= 2 * workers
         if use_pool:
-            pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, mp_context=_context())
+            pool = ThreadPoolExecutor(max_workers=workers)
         try:
             if use_pool:
-                jobs = [(sources[k], board.to_dict(), options) for k in files]
-                for k, det in zip(files, pool.map(_detect_job, jobs, chunksize=max(1, len(jobs) // (8 * workers)))):
+                for k, det in zip(files, pool.map(lambda k: detect_one(sources[k], board, options=options), files)):
                     views[k] = det
                     yield det
             else:
@@ -302,8 +296,9 @@ def detect_images(
                 pool.shutdown(cancel_futures=True)
 
     it = finished()
-    for _ in (progress(it) if progress else it):
-        pass
+    with _OneOpenCVThread() if workers > 1 else contextlib.nullcontext():
+        for _ in (progress(it) if progress else it):
+            pass
     out = [v for v in views if v is not None]
     size = _mark_sizes(out, image_size)
     usable = {v.image_size for v in out if v.usable}
