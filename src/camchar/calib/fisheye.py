@@ -29,12 +29,13 @@ from __future__ import annotations
 import numpy as np
 
 from camchar.calib.model import CameraModel, register_model
+from camchar.calib.pinhole import OpenCVIntrinsics
 
 __all__ = ["OpenCVFisheye"]
 
 
 @register_model
-class OpenCVFisheye(CameraModel):
+class OpenCVFisheye(OpenCVIntrinsics, CameraModel):
     """OpenCV fisheye / Kannala-Brandt equidistant model: ``fx fy cx cy k1 k2 k3 k4``."""
 
     name = "opencv-fisheye"
@@ -42,15 +43,6 @@ class OpenCVFisheye(CameraModel):
 
     def __init__(self, image_size, fx, fy, cx, cy, k1=0.0, k2=0.0, k3=0.0, k4=0.0, meta=None):
         super().__init__(image_size, np.array([fx, fy, cx, cy, k1, k2, k3, k4], dtype=float), meta)
-
-    @property
-    def camera_matrix(self) -> np.ndarray:
-        fx, fy, cx, cy = self._p[:4]
-        return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
-
-    @property
-    def dist_coeffs(self) -> np.ndarray:
-        return np.array(self._p[4:], dtype=float)
 
     @staticmethod
     def _parts(pts, p):

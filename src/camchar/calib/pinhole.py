@@ -27,7 +27,7 @@ import numpy as np
 
 from camchar.calib.model import CameraModel, register_model
 
-__all__ = ["PinholeBrown", "OpenCVRational", "distort_normalised"]
+__all__ = ["PinholeBrown", "OpenCVRational", "OpenCVIntrinsics", "distort_normalised"]
 
 _INTR = ("fx", "fy", "cx", "cy")
 
@@ -82,18 +82,9 @@ def distort_normalised(xy: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.nd
     return np.stack([xd, yd], axis=-1), d_xy, d_k
 
 
-class _BrownFamily(CameraModel):
-    """Shared code of the Brown-distortion pinhole models; ``_dist_index`` maps to k[8]."""
-
-    _dist_index: tuple[int, ...] = ()
-
-    def __init__(self, image_size, fx, fy, cx, cy, meta=None, **dist):
-        names = self.param_names[4:]
-        unknown = set(dist) - set(names)
-        if unknown:
-            raise TypeError(f"{self.name} has no parameters {sorted(unknown)}")
-        p = [fx, fy, cx, cy] + [float(dist.get(n, 0.0)) for n in names]
-        super().__init__(image_size, np.array(p, dtype=float), meta)
+class OpenCVIntrinsics:
+    """``K`` and distortion coefficients of models whose parameters are OpenCV's
+    ``fx, fy, cx, cy`` followed by the distortion coefficients in OpenCV order."""
 
     @property
     def camera_matrix(self) -> np.ndarray:
@@ -105,6 +96,20 @@ class _BrownFamily(CameraModel):
     def dist_coeffs(self) -> np.ndarray:
         """Distortion coefficients in OpenCV order, as many as the model has."""
         return np.array(self._p[4:], dtype=float)
+
+
+class _BrownFamily(OpenCVIntrinsics, CameraModel):
+    """Shared code of the Brown-distortion pinhole models; ``_dist_index`` maps to k[8]."""
+
+    _dist_index: tuple[int, ...] = ()
+
+    def __init__(self, image_size, fx, fy, cx, cy, meta=None, **dist):
+        names = self.param_names[4:]
+        unknown = set(dist) - set(names)
+        if unknown:
+            raise TypeError(f"{self.name} has no parameters {sorted(unknown)}")
+        p = [fx, fy, cx, cy] + [float(dist.get(n, 0.0)) for n in names]
+        super().__init__(image_size, np.array(p, dtype=float), meta)
 
     def _k8(self, params):
         k = np.zeros(8)
