@@ -385,15 +385,22 @@ def covariance(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
     JTJ = (J.T @ J).toarray()
     d = np.sqrt(np.maximum(np.diag(JTJ), 1e-300))
     Ns = JTJ / np.outer(d, d)
-    ev = np.linalg.eigvalsh(Ns)
-    cond = float(ev[-1] / ev[0]) if ev[0] > 0 else float("inf")
-    try:
-        inv = np.linalg.inv(Ns)
-    except np.linalg.LinAlgError:
-        inv = np.linalg.pinv(Ns)
-    C = inv / np.outer(d, d) * sigma2
     P = model.params.size
     cov = np.full((P, P), np.nan)
+    if not np.all(np.isfinite(Ns)):
+        # a degenerate fit (e.g. points projecting outside the model's domain): no honest
+        # covariance exists; NaN standard deviations and an infinite condition number say so
+        return cov, sigma2, float("inf")
+    try:
+        ev = np.linalg.eigvalsh(Ns)
+        cond = float(ev[-1] / ev[0]) if ev[0] > 0 else float("inf")
+        try:
+            inv = np.linalg.inv(Ns)
+        except np.linalg.LinAlgError:
+            inv = np.linalg.pinv(Ns)
+    except np.linalg.LinAlgError:
+        return cov, sigma2, float("inf")
+    C = inv / np.outer(d, d) * sigma2
     fi = np.flatnonzero(free)
     nf = fi.size
     cov[np.ix_(fi, fi)] = C[:nf, :nf]
