@@ -67,7 +67,6 @@ Examples
 from __future__ import annotations
 
 import datetime as _dt
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,6 +78,7 @@ from camchar.calib.model import CameraModel, model_from_dict
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_json
 from camchar.targets import Board
+from camchar.io.jsonfile import read_json
 
 __all__ = ["FitResult", "CalibrationResult", "SCHEMA", "load_calibration"]
 
@@ -224,15 +224,7 @@ class CalibrationResult:
 def load_calibration(path) -> dict[str, Any]:
     """Read a ``calibration.json``; ``models[name]["model"]`` entries become CameraModel objects
     under ``models[name]["camera"]``."""
-    path = Path(path)
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON ({e.msg})", path, e.lineno) from None
-    if not isinstance(d, dict) or d.get("schema") != SCHEMA:
-        raise InputError(f"not a camchar calibration file (schema {SCHEMA!r} expected)", path)
+    d = read_json(path, SCHEMA, "camchar calibration")
     for m in d.get("models", {}).values():
         m["camera"] = model_from_dict(m["model"])
     return d

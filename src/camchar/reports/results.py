@@ -26,12 +26,12 @@ Examples
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from camchar.errors import InputError
+from camchar.io.jsonfile import read_json
 
 __all__ = ["Skipped", "CalibrationResult", "Results", "load_results", "SCHEMAS", "FILL_COMMANDS"]
 
@@ -98,15 +98,11 @@ class Results:
 
 
 def _read_json(path: Path, part: str, schema: str | None, skipped: list[Skipped]) -> dict | None:
+    """The file's JSON object, or None with the reason added to ``skipped``."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        skipped.append(Skipped(part, f"cannot read: {e.strerror}", str(path)))
-        return None
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as e:
-        skipped.append(Skipped(part, f"not valid JSON ({e.msg} at line {e.lineno})", str(path)))
+        d = read_json(path)
+    except InputError as e:
+        skipped.append(Skipped(part, e.message + (f" at line {e.line}" if e.line else ""), str(path)))
         return None
     if not isinstance(d, dict):
         skipped.append(Skipped(part, "not a JSON object", str(path)))
