@@ -75,7 +75,6 @@ import numpy as np
 
 from camchar.calib.bundle import CalibData
 from camchar.calib.model import CameraModel, model_from_dict
-from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_json
 from camchar.targets import Board
 from camchar.io.jsonfile import read_json
