@@ -1,14 +1,18 @@
-"""Chessboard corners: OpenCV's sector-based detector, the classic one as fallback.
+"""Chessboard corners: OpenCV's detectors on the board's region first, then on the whole image.
 
-``detect_chessboard`` tries ``cv2.findChessboardCornersSB`` with
-``CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY | CALIB_CB_NORMALIZE_IMAGE``. When camchar's own
-symmetry refinement follows (the default), SB runs with ``CALIB_CB_NORMALIZE_IMAGE`` alone,
-then with ``CALIB_CB_EXHAUSTIVE`` when that finds nothing: the refinement makes SB's costly
-``ACCURACY`` stage redundant (same corner error against rendered truth, 0.036 px median, at
-less than half the time). When SB finds nothing it runs the classic ``cv2.findChessboardCorners`` (adaptive threshold, normalised
-image) followed by ``cv2.cornerSubPix``. The corners are then refined by point symmetry
-(:func:`camchar.detect.refine.refine_corners_symmetric`) and put into the canonical order
-of :mod:`camchar.detect.ordering`.
+``detect_chessboard`` (with camchar's refinement, the default) first looks for the board's
+region (:func:`camchar.detect.locate.chessboard_regions`: saddle points linked into a
+lattice) and runs the classic ``cv2.findChessboardCorners`` (adaptive threshold, normalised
+image; then ``cv2.cornerSubPix``) and ``cv2.findChessboardCornersSB`` on the crop: 1-5 ms
+per image instead of 40-80 ms for SB on the whole frame, and small, steep boards that the
+classic detector misses in the full frame are found in the crop. When no region yields the
+board, SB runs on the whole image with ``CALIB_CB_NORMALIZE_IMAGE`` (and, when no region was
+found at all, ``CALIB_CB_EXHAUSTIVE`` and the classic detector after it). SB's costly
+``CALIB_CB_ACCURACY`` stage is left out: the symmetry refinement that follows
+(:func:`camchar.detect.refine.refine_corners_symmetric`) makes it redundant (0.034 px median
+error against rendered truth). The corners are then put into the canonical order of
+:mod:`camchar.detect.ordering`. With ``refine=None`` SB runs alone with
+``CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY | CALIB_CB_NORMALIZE_IMAGE``.
 
 References
 ----------
@@ -37,6 +41,7 @@ import cv2
 import numpy as np
 
 from camchar.detect.image import to_gray
+from camchar.detect.locate import chessboard_regions
 from camchar.detect.ordering import order_with_info
 from camchar.detect.refine import CORNER_REFINERS, neighbour_spacing_px
 from camchar.detect.result import Detection
@@ -52,21 +57,55 @@ CLASSIC_FLAGS = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE  # n
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-3)
 
 
-def _find(gray, cols, rows, classic, quick_first=False):
-    for flags in (SB_QUICK_FLAGS if quick_first else (SB_FLAGS,)):
-        ok, corners = cv2.findChessboardCornersSB(gray, (cols, rows), flags=flags)
-        if ok and corners is not None and len(corners) == cols * rows:
-            return corners.reshape(-1, 2).astype(float), "findChessboardCornersSB"
-    if not classic:
-        return None, ""
+def _classic(gray, cols, rows, offset=(0, 0), whole=None):
     ok, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=CLASSIC_FLAGS)
+    if not (ok and corners is not None and len(corners) == cols * rows):
+        return None
+    c = corners.reshape(-1, 2).astype(float) + offset
+    spacing = float(np.median(neighbour_spacing_px(Board("chessboard", cols, rows, 1.0), c)))
+    win = int(np.clip(round(spacing / 4), 2, 11))
+    full = gray if whole is None else whole
+    c = cv2.cornerSubPix(full, c.astype(np.float32).reshape(-1, 1, 2), (win, win), (-1, -1), _SUBPIX_CRITERIA)
+    return c.reshape(-1, 2).astype(float)
+
+
+def _sb(gray, cols, rows, flags, offset=(0, 0)):
+    ok, corners = cv2.findChessboardCornersSB(gray, (cols, rows), flags=flags)
     if ok and corners is not None and len(corners) == cols * rows:
-        c = corners.reshape(-1, 2).astype(float)
-        spacing = float(np.median(neighbour_spacing_px(Board("chessboard", cols, rows, 1.0), c)))
-        win = int(np.clip(round(spacing / 4), 2, 11))
-        c = cv2.cornerSubPix(gray, c.astype(np.float32).reshape(-1, 1, 2), (win, win), (-1, -1), _SUBPIX_CRITERIA)
-        return c.reshape(-1, 2).astype(float), "findChessboardCorners+cornerSubPix"
+        return corners.reshape(-1, 2).astype(float) + offset
+    return None
+
+
+def _find(gray, cols, rows, classic, quick_first=False):
+    boxes = chessboard_regions(gray, cols * rows) if quick_first else []
+    for x0, y0, x1, y1 in boxes:
+        # The board's region first: the detectors are several times faster on it, and the
+        # classic one (1-5 ms to find a board, tens of ms to fail on a crop) finds small, steep
+        # boards there that it misses in the full frame.
+        crop = np.ascontiguousarray(gray[y0:y1, x0:x1])
+        off = np.array([x0, y0], float)
+        px = _classic(crop, cols, rows, off, gray) if classic else None
+        if px is not None:
+            return px, _HOW["classic"] + " (board region)"
+        px = _sb(crop, cols, rows, 0, off)
+        if px is not None:
+            return px, _HOW["sb"] + " (board region)"
+    # The full frame. After located board regions defeated the detectors (the board is too
+    # steep or small, or a region was clutter) only SB's quick pass runs: its exhaustive pass
+    # and the classic search cost 0.3 s and up to 1 s when they fail.
+    for flags in ((SB_QUICK_FLAGS[:1] if boxes else SB_QUICK_FLAGS) if quick_first else (SB_FLAGS,)):
+        px = _sb(gray, cols, rows, flags)
+        if px is not None:
+            return px, _HOW["sb"]
+    if not classic or boxes:
+        return None, ""
+    px = _classic(gray, cols, rows)
+    if px is not None:
+        return px, _HOW["classic"]
     return None, ""
+
+
+_HOW = {"sb": "findChessboardCornersSB", "classic": "findChessboardCorners+cornerSubPix"}
 
 
 def detect_chessboard(image: np.ndarray, cols: int, rows: int, spacing_m: float = 1.0,

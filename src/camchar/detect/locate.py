@@ -1,0 +1,159 @@
+"""Where in the image is the chessboard? A cheap region of interest for the corner detectors.
+
+OpenCV's chessboard detectors spend their time on the whole image, and most of it when they
+fail: on a 768x576 image ``findChessboardCornersSB`` takes 40-80 ms to find a board and
+100-250 ms to give up; the classic ``findChessboardCorners`` takes 1-5 ms to find one and up
+to a second to give up. On a crop around the board both are several times faster, and
+the classic detector finds small, steep boards there that it misses in the full frame.
+
+:func:`locate_chessboard` finds the X-junctions of a chessboard as saddle points of the
+image: where the Hessian determinant ``Ixx Iyy - Ixy^2`` is strongly negative (an edge has
+a rank-one Hessian, a blob a positive determinant; only a junction of four alternating
+quadrants gives a large negative one, and its strength does not depend on the square size).
+The response is computed at half resolution, its local maxima are linked to neighbours
+no farther than 1.8 times their own fourth-nearest-neighbour distance (a lattice point's four
+neighbours, not its diagonals twice over), and the linked group whose size is nearest the
+board's corner count gives the box. A scene with no such group (no board, or a busy
+background) returns ``None``, and the caller searches the whole image as before.
+
+References
+----------
+- Lucchese, L. and Mitra, S. K. (2002). Using saddle points for subpixel feature detection in
+  camera calibration targets. APCCAS 2002.
+- Bennett, S. and Lasenby, J. (2014). ChESS - Quick and robust detection of chess-board
+  features. Computer Vision and Image Understanding 118, 197-210.
+
+Examples
+--------
+>>> import numpy as np, cv2
+>>> img = np.full((480, 640), 200, np.uint8)
+>>> for r in range(7):
+...     for c in range(10):
+...         if (r + c) % 2 == 0:
+...             img[250 + 18 * r:268 + 18 * r, 330 + 18 * c:348 + 18 * c] = 40
+>>> box = locate_chessboard(cv2.GaussianBlur(img, (0, 0), 1.0), 9 * 6)
+>>> x0, y0, x1, y1 = box
+>>> bool(x0 <= 348 and y0 <= 268 and x1 >= 492 and y1 >= 358), bool((x1 - x0) * (y1 - y0) < 0.2 * 640 * 480)
+(True, True)
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+__all__ = ["chessboard_regions", "locate_chessboard", "saddle_points"]
+
+
+def saddle_points(gray: np.ndarray, max_points: int, sigma_px: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Strongest saddle points of ``gray`` at half resolution.
+
+    Parameters
+    ----------
+    gray : (H, W) uint8 ndarray
+    max_points : int
+        Keep at most this many, strongest first.
+    sigma_px : float
+        Gaussian smoothing at half resolution before the second derivatives.
+
+    Returns
+    -------
+    points : (K, 2) ndarray
+        Full-resolution pixel positions (x, y) of the local maxima of ``Ixy^2 - Ixx Iyy``.
+    strength : (K,) ndarray
+    """
+    h = cv2.GaussianBlur(cv2.pyrDown(gray).astype(np.float32), (0, 0), sigma_px)
+    ixx = cv2.Sobel(h, cv2.CV_32F, 2, 0, ksize=3)
+    iyy = cv2.Sobel(h, cv2.CV_32F, 0, 2, ksize=3)
+    ixy = cv2.Sobel(h, cv2.CV_32F, 1, 1, ksize=3)
+    r = ixy * ixy - ixx * iyy
+    peak = (r == cv2.dilate(r, np.ones((5, 5), np.uint8))) & (r > 0)
+    ys, xs = np.nonzero(peak)
+    v = r[ys, xs]
+    keep = np.argsort(v)[::-1][:max_points]
+    return np.stack([2.0 * xs[keep] + 0.5, 2.0 * ys[keep] + 0.5], axis=1), v[keep]
+
+
+def _overlap(a, b) -> float:
+    """Fraction of box ``a`` inside box ``b``."""
+    w = min(a[2], b[2]) - max(a[0], b[0])
+    h = min(a[3], b[3]) - max(a[1], b[1])
+    return max(w, 0) * max(h, 0) / max((a[2] - a[0]) * (a[3] - a[1]), 1)
+
+
+def _components(adj: np.ndarray) -> np.ndarray:
+    lab = -np.ones(len(adj), int)
+    k = 0
+    for i in range(len(adj)):
+        if lab[i] >= 0:
+            continue
+        stack, lab[i] = [i], k
+        while stack:
+            j = stack.pop()
+            new = np.flatnonzero(adj[j] & (lab < 0))
+            lab[new] = k
+            stack.extend(new.tolist())
+        k += 1
+    return lab
+
+
+def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8,
+                       max_area_fraction: float = 0.7, max_regions: int = 3) -> list[tuple[int, int, int, int]]:
+    """Bounding boxes ``(x0, y0, x1, y1)`` (pixels, ``x1``/``y1`` exclusive) likely to hold the board.
+
+    Parameters
+    ----------
+    gray : (H, W) uint8 ndarray
+    n_corners : int
+        Inner corners of the board (``cols * rows``).
+    margin_spacings : float
+        Margin around the linked saddle points, in corner spacings (plus 6 px). The linked
+        group already reaches the board's outer squares (their corners on the white border
+        respond too), so less than a spacing suffices.
+    max_area_fraction : float
+        A box larger than this fraction of the image is not worth cropping and is left out.
+    max_regions : int
+        At most this many boxes.
+
+    Returns
+    -------
+    boxes : list of tuple of int
+        Best first (the group whose size is nearest ``n_corners``); empty when no group of
+        linked saddle points looks like the board.
+    """
+    pts0, val0 = saddle_points(gray, 3 * n_corners)
+    if len(pts0) < n_corners // 2:
+        return []
+    H, W = gray.shape[:2]
+    boxes = []
+    # Weak maxima (texture, clutter) below a fraction of the typical strong response go; a
+    # board in a busy scene links to clutter at the low threshold and stands alone at the high.
+    typical = np.median(val0[: max(n_corners // 2, 1)])
+    for frac in (0.15, 0.4):
+        pts = pts0[val0 > frac * typical]
+        if len(pts) < n_corners // 2:
+            break
+        d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+        np.fill_diagonal(d, np.inf)
+        k = min(4, len(pts) - 1)
+        reach = 1.8 * np.partition(d, k - 1, axis=1)[:, k - 1]
+        lab = _components(d < np.minimum(reach[:, None], reach[None, :]))
+        counts = np.bincount(lab)
+        ok = np.flatnonzero((counts >= 0.6 * n_corners) & (counts <= 2.5 * n_corners))
+        for g in ok[np.argsort(np.abs(counts[ok] - n_corners), kind="stable")]:
+            sel = lab == g
+            spacing = float(np.median(np.min(d[np.ix_(sel, sel)], axis=1)))
+            m = margin_spacings * spacing + 6.0
+            x0, y0 = np.floor(pts[sel].min(axis=0) - m).astype(int)
+            x1, y1 = np.ceil(pts[sel].max(axis=0) + m).astype(int)
+            box = (int(max(x0, 0)), int(max(y0, 0)), int(min(x1, W)), int(min(y1, H)))
+            if (box[2] - box[0]) * (box[3] - box[1]) <= max_area_fraction * W * H and not any(
+                    _overlap(box, b) > 0.7 for b in boxes):  # the same group again, seen at the other threshold
+                boxes.append(box)
+    return boxes[:max_regions]
+
+
+def locate_chessboard(gray: np.ndarray, n_corners: int, **kwargs) -> tuple[int, int, int, int] | None:
+    """The best box of :func:`chessboard_regions`, or ``None``."""
+    boxes = chessboard_regions(gray, n_corners, **kwargs)
+    return boxes[0] if boxes else None

@@ -1,0 +1,66 @@
+"""Board regions from saddle points: the crop holds every corner, clutter and empty images."""
+
+import cv2
+import numpy as np
+
+from camchar.calib import PinholeBrown
+from camchar.detect.chessboard import detect_chessboard
+from camchar.detect.locate import chessboard_regions, saddle_points
+from camchar.synth.poses import sample_poses
+from camchar.synth.render import Renderer, RenderSettings
+from camchar.targets import Board
+
+BOARD = Board("chessboard", 9, 6, 0.026)
+
+
+def _views(n=6, seed=2):
+    cam = PinholeBrown((640, 480), fx=520.0, fy=520.0, cx=319.5, cy=239.5, k1=-0.15)
+    r = Renderer(cam, 2)
+    rng = np.random.default_rng(seed)
+    out = []
+    for p in sample_poses(cam, BOARD, n, seed=seed, fill=(0.2, 0.45)):
+        out.append(r.render(BOARD, p, RenderSettings(noise_dn=1.0), rng))
+    return out
+
+
+def test_region_holds_every_corner_and_is_small():
+    for img in _views():
+        det = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
+        assert det.status == "found"
+        boxes = chessboard_regions(img, BOARD.n_points)
+        assert boxes, "no region found for a clearly visible board"
+        x0, y0, x1, y1 = boxes[0]
+        px = det.pixels
+        assert np.all((px[:, 0] > x0) & (px[:, 0] < x1) & (px[:, 1] > y0) & (px[:, 1] < y1))
+        assert (x1 - x0) * (y1 - y0) < 0.7 * img.size
+        assert "board region" in det.meta["detector"]
+
+
+def test_saddle_points_sit_on_the_corners():
+    img = _views(2)[0]
+    det = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
+    pts, strength = saddle_points(img, 3 * BOARD.n_points)
+    d = np.linalg.norm(det.pixels[:, None] - pts[None], axis=2).min(axis=1)
+    assert np.median(d) < 1.5  # half-resolution peaks: within a pixel or so of each corner
+    assert np.all(np.diff(strength) <= 0)
+
+
+def test_no_board_no_region_and_clutter_is_second():
+    rng = np.random.default_rng(0)
+    noise = cv2.GaussianBlur(rng.integers(0, 256, (480, 640), dtype=np.uint8), (0, 0), 1.5)
+    assert chessboard_regions(noise, BOARD.n_points) == []
+    assert chessboard_regions(np.full((480, 640), 128, np.uint8), BOARD.n_points) == []
+    # a board and, elsewhere, a 3x3 patch of squares (too few corners to be the board)
+    img = np.full((480, 640), 200, np.uint8)
+    for r in range(7):
+        for c in range(10):
+            if (r + c) % 2 == 0:
+                img[60 + 20 * r:80 + 20 * r, 300 + 20 * c:320 + 20 * c] = 40
+    for r in range(3):
+        for c in range(3):
+            if (r + c) % 2 == 0:
+                img[350 + 15 * r:365 + 15 * r, 40 + 15 * c:55 + 15 * c] = 40
+    boxes = chessboard_regions(cv2.GaussianBlur(img, (0, 0), 1.0), BOARD.n_points)
+    assert len(boxes) == 1
+    x0, y0, x1, y1 = boxes[0]
+    assert x0 <= 320 and x1 >= 480 and y0 <= 80 and y1 >= 180 and x0 > 100
