@@ -1,5 +1,6 @@
 """Detection accuracy and ordering on small synthetic eyecam sets with known truth."""
 
+import cv2
 import numpy as np
 import pytest
 
@@ -118,3 +119,30 @@ def test_canonical_order_undoes_relabelling(pattern, cols, rows):
     for p in symmetry_permutations(board):
         got = canonical_order(board, px[p])
         assert np.allclose(got, px)
+
+
+def test_spline_grid_matches_scipy_interpolation():
+    # the refinement's own cubic B-spline (OpenCV prefilter + per-corner weights) against an
+    # independent implementation: scipy.ndimage's spline_filter + map_coordinates
+    from scipy import ndimage
+
+    from camchar.detect.refine import _spline_coefficients, _symmetric_grid
+
+    rng = np.random.default_rng(5)
+    img = cv2.GaussianBlur(rng.uniform(0, 255, (60, 70)), (0, 0), 1.2)
+    c = np.array([[30.3, 25.7], [20.05, 40.9]])
+    r = 4
+    g, gdx, gdy = _symmetric_grid(_spline_coefficients(img), c, r)
+    ref_coef = ndimage.spline_filter(img, order=3)
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    for n in range(len(c)):
+        xs, ys = c[n, 0] + dx, c[n, 1] + dy
+        ref = ndimage.map_coordinates(ref_coef, [ys.ravel(), xs.ravel()], order=3, prefilter=False)
+        assert np.allclose(g[n].ravel(), ref, atol=1e-4)
+        h = 1e-4
+        fd = (ndimage.map_coordinates(ref_coef, [ys.ravel(), xs.ravel() + h], order=3, prefilter=False)
+              - ndimage.map_coordinates(ref_coef, [ys.ravel(), xs.ravel() - h], order=3, prefilter=False)) / (2 * h)
+        assert np.allclose(gdx[n].ravel(), fd, atol=1e-3)
+        fdy = (ndimage.map_coordinates(ref_coef, [ys.ravel() + h, xs.ravel()], order=3, prefilter=False)
+               - ndimage.map_coordinates(ref_coef, [ys.ravel() - h, xs.ravel()], order=3, prefilter=False)) / (2 * h)
+        assert np.allclose(gdy[n].ravel(), fdy, atol=1e-3)

@@ -3,10 +3,10 @@
 * Corners - ``"symmetric"``: an X-junction of a chessboard is point-symmetric about the
   corner, ``I(c + d) = I(c - d)``, to first order even under perspective and lens
   distortion (locally affine). The corner ``c`` minimises the weighted sum of
-  ``(I(c + d) - I(c - d))^2`` over a small disc of offsets ``d``, with ``I`` a cubic-spline
-  interpolant of the image; solved by Gauss-Newton for all corners at once. On synthetic
-  eyecam images it brings OpenCV's corners from about 0.08-0.1 px to about 0.035 px median
-  error (see ``benchmarks/bench_detect.py``).
+  ``(I(c + d) - I(c - d))^2`` over a small disc of offsets ``d``, with ``I`` the
+  cubic-spline interpolant of the image (exact derivatives); solved by Gauss-Newton for
+  all corners at once. On synthetic eyecam images it brings OpenCV's corners from about
+  0.08-0.1 px to about 0.035 px median error (see ``benchmarks/bench_detect.py``).
 * Dots - ``"centroid"``: intensity-weighted centroid of the dot's darkness
   ``clip((1 - I / B) / (1 - ink / B), 0, 1)`` (``B``: a plane fitted to the background
   ring, so vignetting does not pull the centroid) in a window that is a disc of
@@ -27,6 +27,8 @@ References
   calibration. ECCV 2014 (point symmetry of X-corners for subpixel refinement).
 - Förstner, W. and Gülch, E. (1987). A fast operator for detection and precise location of
   distinct points, corners and centres of circular features (OpenCV's ``cornerSubPix``).
+- Unser, M. (1999). Splines: a perfect fit for signal and image processing. IEEE Signal
+  Processing Magazine 16(6), 22-38 (cubic B-spline prefilter and interpolation).
 
 Examples
 --------
@@ -43,7 +45,6 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
 from camchar.targets import Board
 
@@ -64,9 +65,54 @@ def neighbour_spacing_px(board: Board, pixels: np.ndarray) -> np.ndarray:
     return d.ravel()
 
 
-def _interp(coef, pts):
-    return ndimage.map_coordinates(coef, [pts[..., 1].ravel(), pts[..., 0].ravel()], order=3,
-                                   prefilter=False, mode="nearest").reshape(pts.shape[:-1])
+#: Cubic B-spline prefilter as a symmetric FIR filter: the inverse of the sampled B-spline
+#: ``(1, 4, 1) / 6`` is ``sqrt(3) z^|k|`` with ``z = sqrt(3) - 2`` (Unser 1999); cut at
+#: ``|k| = 10`` (``|z|^11 < 6e-7``).
+_Z = np.sqrt(3.0) - 2.0
+_PREFILTER = np.sqrt(3.0) * _Z ** np.abs(np.arange(-10, 11))
+
+
+def _spline_coefficients(img: np.ndarray) -> np.ndarray:
+    """Cubic B-spline coefficients of ``img`` (mirror boundary), by OpenCV's separable filter."""
+    return cv2.sepFilter2D(img.astype(np.float64), cv2.CV_64F, _PREFILTER, _PREFILTER,
+                           borderType=cv2.BORDER_REFLECT_101)
+
+
+def _bspline_weights(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(..., 4)`` cubic B-spline weights of the taps at -1, 0, 1, 2 for the fractional
+    position ``f``, and their derivatives with respect to ``f``."""
+    f = f[..., None]
+    g = 1 - f
+    w = np.concatenate([g**3, 3 * f**3 - 6 * f**2 + 4, -3 * f**3 + 3 * f**2 + 3 * f + 1, f**3], -1) / 6
+    dw = np.concatenate([-3 * g**2, 9 * f**2 - 12 * f, -9 * f**2 + 6 * f + 3, 3 * f**2], -1) / 6
+    return w, dw
+
+
+def _symmetric_grid(coef: np.ndarray, c: np.ndarray, r: int):
+    """The spline with coefficients ``coef`` at ``c + d`` for every integer offset ``d`` in ``[-r, r]^2``,
+    with its derivatives with respect to ``c``: three ``(N, 2r+1, 2r+1)`` arrays.
+
+    All points ``c + d`` (and ``c - d``) share the fractional part of ``c``, so one set of
+    separable 4-tap weights per corner serves the whole window: a gather and four shifted
+    sums instead of a general interpolation per sample."""
+    ic = np.floor(c).astype(int)
+    f = c - ic
+    k = np.arange(-r - 1, r + 3)
+    rows = np.clip(ic[:, 1, None] + k, 0, coef.shape[0] - 1)
+    cols = np.clip(ic[:, 0, None] + k, 0, coef.shape[1] - 1)
+    patch = coef[rows[:, :, None], cols[:, None, :]]  # (N, S, S), nearest-edge outside
+    wx, dwx = _bspline_weights(f[:, 0])
+    wy, dwy = _bspline_weights(f[:, 1])
+    n = 2 * r + 1
+
+    def along_x(w):
+        return sum(w[:, i, None, None] * patch[:, :, i:i + n] for i in range(4))
+
+    def along_y(g, w):
+        return sum(w[:, j, None, None] * g[:, j:j + n, :] for j in range(4))
+
+    gx, dgx = along_x(wx), along_x(dwx)
+    return along_y(gx, wy), along_y(dgx, wy), along_y(gx, dwy)
 
 
 def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: np.ndarray | float = 4.0,
@@ -100,35 +146,30 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
     if n == 0:
         return c0.copy()
     r = int(np.ceil(rmax))
-    # spline coefficients of the board's bounding box only (the filter is the main cost)
+    # spline coefficients of the board's bounding box only
     img = np.asarray(image)
-    pad = r + 4
+    pad = r + 12
     x0 = int(max(0, np.floor(c0[:, 0].min()) - pad))
     y0 = int(max(0, np.floor(c0[:, 1].min()) - pad))
     x1 = int(min(img.shape[1], np.ceil(c0[:, 0].max()) + pad + 1))
     y1 = int(min(img.shape[0], np.ceil(c0[:, 1].max()) + pad + 1))
-    coef = ndimage.spline_filter(img[y0:y1, x0:x1].astype(np.float64), order=3)
+    coef = _spline_coefficients(img[y0:y1, x0:x1])
     origin = np.array([x0, y0], dtype=float)
     dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
     half = (dy > 0) | ((dy == 0) & (dx > 0))  # each pair (d, -d) once
-    d = np.stack([dx[half], dy[half]], -1).astype(float)
-    dist2 = (d**2).sum(1)
+    dxh, dyh = dx[half], dy[half]
+    dist2 = (dxh**2 + dyh**2).astype(float)
     wgt = np.where(dist2[None, :] <= rad[:, None] ** 2,
                    np.exp(-dist2[None, :] / (2 * (rad[:, None] / 1.5) ** 2)), 0.0)
+    plus, minus = (r + dyh, r + dxh), (r - dyh, r - dxh)
     c = c0 - origin
-    h = 0.05
-    ex, ey = np.array([h, 0.0]), np.array([0.0, h])
     ok = np.ones(n, bool)
     for it in range(iters):
-        P = c[:, None, :] + d[None]
-        Q = c[:, None, :] - d[None]
-        res = _interp(coef, P) - _interp(coef, Q)
-        if it < 2:  # Jacobian by central differences; kept fixed once near the solution
-            J = np.empty(res.shape + (2,))
-            for k, e in enumerate((ex, ey)):
-                J[..., k] = ((_interp(coef, P + e) - _interp(coef, Q + e))
-                             - (_interp(coef, P - e) - _interp(coef, Q - e))) / (2 * h)
-            A = np.einsum("nm,nmi,nmj->nij", wgt, J, J)
+        g, gdx, gdy = _symmetric_grid(coef, c, r)
+        res = g[:, plus[0], plus[1]] - g[:, minus[0], minus[1]]
+        J = np.stack([gdx[:, plus[0], plus[1]] - gdx[:, minus[0], minus[1]],
+                      gdy[:, plus[0], plus[1]] - gdy[:, minus[0], minus[1]]], axis=-1)
+        A = np.einsum("nm,nmi,nmj->nij", wgt, J, J)
         b = np.einsum("nm,nmi,nm->ni", wgt, J, res)
         det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
         good = np.abs(det) > 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2))) ** 2
