@@ -91,6 +91,53 @@ def test_parallel_equals_serial(tmp_path, small_views):
         assert np.allclose(a.pixels, b.pixels)
 
 
+_PROCESS_SCRIPT = """
+import sys, threading
+from camchar.detect.batch import detect_images
+from camchar.targets import Board
+board = Board("chessboard", 6, 4, 0.03)
+calls = []
+procs = detect_images([sys.argv[1]], board, workers=2, executor="process", on_submitted=lambda: calls.append(1))
+threads = detect_images([sys.argv[1]], board, workers=2)
+assert calls == [1], calls
+assert procs.meta["executor"] == "process" and threads.meta["executor"] == "thread", (procs.meta, threads.meta)
+assert [(v.image, v.status, v.reason) for v in procs.views] == [(v.image, v.status, v.reason) for v in threads.views]
+for a, b in zip(procs.views, threads.views):
+    assert (a.pixels is None and b.pixels is None) or (a.pixels == b.pixels).all()
+print(sum(v.status == "found" for v in procs.views), threading.active_count())
+"""
+
+
+def test_process_workers_equal_threads(tmp_path, small_views):
+    # forked workers (what the CLI uses) give the same views as threads, and the hook runs;
+    # in a fresh interpreter, since this one may have threads (no fork then, by design)
+    import subprocess
+    import sys
+
+    for i, img in enumerate(small_views):
+        cv2.imwrite(str(tmp_path / f"v{i}.png"), img)
+    (tmp_path / "zz_bad.png").write_text("x")
+    r = subprocess.run([sys.executable, "-c", _PROCESS_SCRIPT, str(tmp_path)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == [str(len(small_views)), "1"]
+
+
+def test_no_fork_beside_other_threads(monkeypatch):
+    import threading
+
+    from camchar.detect import batch
+
+    ev = threading.Event()
+    t = threading.Thread(target=ev.wait)
+    t.start()
+    try:
+        assert batch._process_pool(2) is None
+    finally:
+        ev.set()
+        t.join()
+
+
 def test_video_frames(tmp_path, small_views):
     path = tmp_path / "clip.avi"
     vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 25, (320, 240), False)

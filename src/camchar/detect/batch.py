@@ -12,8 +12,11 @@ and video frames (``collect_video_frames`` / ``"clip.mp4#frame=120"``), and retu
 
 The batch never stops at a bad image. Images are processed by a pool of ``workers``
 threads, each reading and detecting its own files; OpenCV releases the GIL and its own
-threading is set to one thread per call meanwhile, so two workers use two cores (no
-worker processes: nothing to start or pickle, and no ``__main__`` guard needed in scripts).
+threading is set to one thread per call meanwhile, so two workers use two cores (nothing
+to start or pickle, and no ``__main__`` guard needed in scripts). ``executor="process"``
+forks worker processes instead (where the platform can fork): the caller's own thread then
+runs beside them without sharing their interpreter lock, which is how ``camchar
+calibrate`` loads its fitting modules while the images are searched (``on_submitted``).
 
 Examples
 --------
@@ -30,8 +33,11 @@ from __future__ import annotations
 
 import contextlib
 import glob
+import multiprocessing
 import os
 import re
+import threading
+import warnings
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -204,6 +210,27 @@ def _video_frames(path: str, frames: Sequence[int]):
         cap.release()
 
 
+def _process_init() -> None:
+    cv2.setNumThreads(1)
+
+
+def _process_task(args) -> Detection:
+    return detect_one(*args)
+
+
+def _process_pool(workers: int):
+    """A forked pool, or ``None`` (the caller uses threads) where the platform cannot fork or
+    other threads run: a fork copies only the calling thread, and a lock another thread held
+    would stay locked in the child forever."""
+    if "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
+        return None
+    with warnings.catch_warnings():
+        # Python counts native threads too: OpenBLAS's (it stops them itself before a fork)
+        # and OpenCV's (stopped by the caller); no Python thread runs (checked above).
+        warnings.filterwarnings("ignore", message=r"This process .* is multi-threaded", category=DeprecationWarning)
+        return multiprocessing.get_context("fork").Pool(workers, initializer=_process_init)
+
+
 def _mark_sizes(views: list[Detection], expected: tuple[int, int] | None) -> tuple[int, int] | None:
     sizes = [v.image_size for v in views if v.status != "unreadable" and v.image_size is not None]
     if not sizes:
@@ -227,6 +254,8 @@ def detect_images(
     image_size: tuple[int, int] | None = None,
     options: dict | None = None,
     progress: Callable[[Iterable], Iterable] | None = None,
+    executor: str = "thread",
+    on_submitted: Callable[[], None] | None = None,
 ) -> DetectionSet:
     """Detect ``board`` in every input image, in parallel.
 
@@ -244,6 +273,11 @@ def detect_images(
         Passed to the pattern's detector (e.g. ``{"refine": None}``).
     progress : callable, optional
         Wraps the iterator of finished views (a progress bar).
+    executor : {"thread", "process"}
+        Worker threads, or forked worker processes (threads where the platform cannot fork
+        or where other threads already run in this process).
+    on_submitted : callable, optional
+        Called once the images are handed to the workers, in the caller's thread, while they work.
 
     Returns
     -------
@@ -260,47 +294,59 @@ def detect_images(
     files = [k for k in range(len(sources)) if k not in in_video]
     views: list[Detection | None] = [None] * len(sources)
     total = len(sources)
+    use_pool = workers > 1 and total >= 2 * workers
+    one_thread = _OneOpenCVThread() if use_pool else contextlib.nullcontext()
+    # OpenCV's own threads stop before a fork (a forked child has only the forking thread and
+    # would wait forever on a copied pool), and the pools start before a progress display
+    # starts its thread
+    one_thread.__enter__()
+    procs = _process_pool(workers) if use_pool and executor == "process" and files else None
+    pool = ThreadPoolExecutor(max_workers=workers) if use_pool and (procs is None or video) else None
 
     def finished():
-        # video frames: read once, in order, detected here or in the pool
-        use_pool = workers > 1 and total >= 2 * workers
-        if use_pool:
-            pool = ThreadPoolExecutor(max_workers=workers)
-        try:
-            if use_pool:
-                for k, det in zip(files, pool.map(lambda k: detect_one(sources[k], board, options=options), files)):
-                    views[k] = det
-                    yield det
-            else:
-                for k in files:
-                    views[k] = detect_one(sources[k], board, options=options)
+        # video frames: read once, in order, detected here or in the thread pool
+        if procs is not None:
+            it = procs.imap(_process_task, [(sources[k], board, None, options) for k in files], chunksize=1)
+        elif pool is not None:
+            it = pool.map(lambda k: detect_one(sources[k], board, options=options), files)
+        else:
+            it = (detect_one(sources[k], board, options=options) for k in files)
+        if on_submitted is not None:
+            on_submitted()
+        for k, det in zip(files, it):
+            views[k] = det
+            yield det
+        for vpath, items in video.items():
+            frames = {f: k for k, f in items}
+            futs = []
+            for f, frame in _video_frames(vpath, list(frames)):
+                k = frames.pop(f)
+                if pool is not None:
+                    futs.append((k, pool.submit(detect_one, sources[k], board, frame, options)))
+                else:
+                    views[k] = detect_one(sources[k], board, frame, options)
                     yield views[k]
-            for vpath, items in video.items():
-                frames = {f: k for k, f in items}
-                futs = []
-                for f, frame in _video_frames(vpath, list(frames)):
-                    k = frames.pop(f)
-                    if use_pool:
-                        futs.append((k, pool.submit(detect_one, sources[k], board, frame, options)))
-                    else:
-                        views[k] = detect_one(sources[k], board, frame, options)
-                        yield views[k]
-                for k, fut in futs:
-                    views[k] = fut.result()
-                    yield views[k]
-                for f, k in frames.items():  # past the end of the video
-                    views[k] = Detection(sources[k], "unreadable", f"frame {f} cannot be read")
-                    yield views[k]
-        finally:
-            if use_pool:
-                pool.shutdown(cancel_futures=True)
+            for k, fut in futs:
+                views[k] = fut.result()
+                yield views[k]
+            for f, k in frames.items():  # past the end of the video
+                views[k] = Detection(sources[k], "unreadable", f"frame {f} cannot be read")
+                yield views[k]
 
-    it = finished()
-    with _OneOpenCVThread() if workers > 1 else contextlib.nullcontext():
+    try:
+        it = finished()
         for _ in (progress(it) if progress else it):
             pass
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+        if procs is not None:
+            procs.terminate()
+            procs.join()
+        one_thread.__exit__(None, None, None)
     out = [v for v in views if v is not None]
     size = _mark_sizes(out, image_size)
     usable = {v.image_size for v in out if v.usable}
     return DetectionSet(board, out, image_size=size if usable else None,
-                        meta={"inputs": len(sources), "workers": workers})
+                        meta={"inputs": len(sources), "workers": workers,
+                              "executor": "process" if procs is not None else "thread" if pool is not None else "serial"})
