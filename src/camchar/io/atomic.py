@@ -15,7 +15,8 @@ import numpy as np
 
 from camchar.errors import OutputExistsError
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "check_writable", "json_default"]
+__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "check_writable", "dumps_json",
+           "json_default"]
 
 
 def check_writable(path: str | Path, force: bool = False) -> Path:
@@ -62,7 +63,51 @@ def json_default(obj: Any) -> Any:
     raise TypeError(f"cannot write {type(obj).__name__} as JSON")
 
 
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def dumps_json(obj: Any, indent: int = 2) -> str:
+    """JSON text with objects indented and arrays of numbers kept on one line.
+
+    ``json.dumps(indent=...)`` puts every number of a residual array on its own line and runs
+    in pure Python (seconds for a calibration's per-point residuals); here only the nesting of
+    objects is indented and each array that holds no object is written by the C encoder.
+
+    Examples
+    --------
+    >>> print(dumps_json({"a": [[1, 2], [3, 4]], "b": {"c": [1.5, None]}, "d": [{"e": 1}]}))
+    {
+      "a": [[1, 2], [3, 4]],
+      "b": {
+        "c": [1.5, null]
+      },
+      "d": [
+        {
+          "e": 1
+        }
+      ]
+    }
+    """
+    def enc(o, level):
+        o = _plain(o)
+        pad, inner = " " * (indent * level), " " * (indent * (level + 1))
+        if isinstance(o, dict):
+            if not o:
+                return "{}"
+            items = (f"{inner}{json.dumps(str(k))}: {enc(v, level + 1)}" for k, v in o.items())
+            return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+        if isinstance(o, (list, tuple)) and any(isinstance(_plain(v), dict) for v in o):
+            return "[\n" + ",\n".join(inner + enc(v, level + 1) for v in o) + "\n" + pad + "]"
+        return json.dumps(o, default=json_default, allow_nan=True)
+
+    return enc(obj, 0)
+
+
 def atomic_write_json(path: str | Path, obj: Any, force: bool = True) -> Path:
-    """Write ``obj`` as indented JSON atomically (numpy values converted)."""
-    text = json.dumps(obj, indent=2, default=json_default, allow_nan=True) + "\n"
-    return atomic_write_text(path, text, force=force)
+    """Write ``obj`` as indented JSON atomically (numpy values converted; see :func:`dumps_json`)."""
+    return atomic_write_text(path, dumps_json(obj) + "\n", force=force)
