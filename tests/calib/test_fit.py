@@ -220,3 +220,40 @@ def test_heikkila_reaches_the_optimum_on_close_wide_angle_views():
     assert data.n_views >= 10
     fit = calibrate_heikkila1997(data)
     np.testing.assert_allclose(fit.model.params[:6], cam.params[:6], rtol=1e-6, atol=1e-8)
+
+
+def test_warm_cross_validation_matches_cold_refits():
+    # leave-views-out refits started at the full optimum reach the same optimum as the
+    # registry's cold fits of each subset (the cross-validation error agrees)
+    import numpy as np
+
+    from camchar.calib import PinholeBrown
+    from camchar.calib.bundle import synthetic_data
+    from camchar.calib.calibrate import _cross_validate, _fitter, _residuals, calibrate
+    from camchar.calib.bundle import fit_poses
+    from camchar.calib.heikkila1997 import Fitted
+    from camchar.targets import Board
+
+    cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=321.0, cy=238.0, k1=-0.2, k2=0.05)
+    rng = np.random.default_rng(4)
+    poses = np.array([[*rng.normal(0, 0.35, 3), -0.1, -0.07, rng.uniform(0.35, 0.6)] for _ in range(12)])
+    data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses, noise_px=0.2, seed=3)
+    res = calibrate(data, ["heikkila", "poly3"], cross_validate=False)
+    for name in ("heikkila", "poly3"):
+        fr = res.fits[name]
+        f = Fitted(fr.model, fr.poses, fr.data, fr.kind, fr.free)
+        warm, n = _cross_validate(name, f, {})
+        assert n == 5
+        # cold: the registry fit of each training subset from the Heikkilä start
+        V, errs = f.data.n_views, []
+        for k in range(5):
+            test = np.arange(V)[k::5]
+            train = np.setdiff1d(np.arange(V), test)
+            dtr = f.data.subset_views(train)
+            h = res.fits["heikkila"]
+            ft = _fitter(name)(dtr, (h.model, h.poses[train]), {})
+            dte = f.data.subset_views(test)
+            held = Fitted(ft.model, fit_poses(ft.model, f.poses[test], dte, ft.kind), dte, ft.kind, ft.free)
+            errs.append(np.sum(_residuals(held)[0] ** 2, axis=1))
+        cold = float(np.sqrt(np.mean(np.concatenate(errs))))
+        assert abs(warm - cold) < 1e-3 * cold, (name, warm, cold)

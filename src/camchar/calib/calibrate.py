@@ -34,25 +34,22 @@ References
 
 from __future__ import annotations
 
-import re
 import time
 from typing import Callable
 
 import numpy as np
 
-from camchar.calib.bundle import CalibData, covariance, evaluate, fit_poses
+from camchar.calib.bundle import CalibData, covariance, evaluate, fit_bundle, fit_poses
 from camchar.calib.diagnostics import observability_warnings, projection_diff
 from camchar.calib.heikkila1997 import Fitted, calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
 from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
 from camchar.calib.result import CalibrationResult, FitResult
+from camchar.calib.names import ALL_MODELS, DEFAULT_MODELS, WIDE_MODELS, check_model_name, parse_models
 from camchar.errors import InputError
 
 __all__ = ["calibrate", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "parse_models", "finish_fit",
            "screening_model"]
-
-DEFAULT_MODELS = ("heikkila", "poly1", "poly3", "opencv5")
-ALL_MODELS = ("heikkila", "poly1", "poly3", "opencv5", "opencv8", "fisheye", "mrcal-opencv8", "mrcal-splined")
 
 #: Outlier threshold in robust sigmas (per coordinate; 5 sigma: ~4e-6 false drops per point).
 OUTLIER_K = 5.0
@@ -98,31 +95,7 @@ FITS: dict[str, Callable] = {
 def _fitter(name: str):
     if name in FITS:
         return FITS[name]
-    m = re.fullmatch(r"poly(\d+)", name)
-    if m and 1 <= int(m.group(1)) <= 9:
-        return _fit_poly(int(m.group(1)))
-    raise InputError(f"unknown model {name!r}; known: {', '.join(FITS)}, polyN (N = 1..9), all")
-
-
-def parse_models(spec: str | None, order: int | None = None) -> list[str]:
-    """Model names from ``--models`` (comma list or ``all``) and ``--order N`` (adds ``polyN``)."""
-    if not spec:
-        names = list(DEFAULT_MODELS)
-    else:
-        names = []
-        for s in spec.split(","):
-            s = s.strip()
-            if not s:
-                continue
-            names.extend(ALL_MODELS if s == "all" else [s])
-    if order is not None:
-        if not 1 <= order <= 9:
-            raise InputError(f"--order must be 1..9, got {order}")
-        names.append(f"poly{order}")
-    out = list(dict.fromkeys(names))
-    for n in out:
-        _fitter(n)
-    return out
+    return _fit_poly(int(check_model_name(name)[4:]))
 
 
 def _residuals(fitted: Fitted, data: CalibData | None = None, poses=None):
@@ -143,6 +116,20 @@ def _robust_outliers(res_px: np.ndarray, k: float = OUTLIER_K):
     return norm > k * max(sigma, 1e-6), sigma, norm
 
 
+def _warm_refit(name, fitted: Fitted, train, opts) -> Fitted:
+    """The model refitted to the views ``train``, started from the full-data optimum.
+
+    Models fitted by camchar's own bundle adjustment are refitted by it from the full fit's
+    parameters and poses (a few Levenberg-Marquardt steps from a nearby optimum: the same
+    optimum a cold fit of the subset reaches, at a fraction of the cost); the others
+    (mrcal's) by their registry fit, seeded the same way."""
+    dtr = fitted.data.subset_views(train)
+    if not name.startswith("mrcal"):
+        m, ps, _ = fit_bundle(fitted.model, fitted.poses[train], dtr, fitted.kind, fitted.free)
+        return Fitted(m, ps, dtr, fitted.kind, fitted.free)
+    return _fitter(name)(dtr, (fitted.model, fitted.poses[train]), dict(opts))
+
+
 def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
     data = fitted.data
     V = data.n_views
@@ -151,18 +138,11 @@ def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
     k = min(folds, V // 2)
     order = np.arange(V)
     errs = []
-    fit = _fitter(name)
     for f in range(k):
         test = order[f::k]
         train = np.setdiff1d(order, test)
-        dtr = data.subset_views(train)
-        o = dict(opts)
-        if name == "heikkila":
-            m = fitted.model
-            K = np.array([[m.params[0], 0, m.params[2]], [0, m.params[1], m.params[3]], [0, 0, 1.0]])
-            o["closed_form"] = (K, fitted.poses[train], "warm")
         try:
-            ft = fit(dtr, (fitted.model, fitted.poses[train]), o)
+            ft = _warm_refit(name, fitted, train, opts)
         except Exception:  # noqa: BLE001 - a fold that fails is left out of the estimate
             continue
         dte = data.subset_views(test)
@@ -221,11 +201,6 @@ def _recommend(fits: dict[str, FitResult]) -> dict | None:
     what = "cross-validated" if fits[pick].cv_rms_px is not None else "fitted"
     return {"model": pick, "reason": f"{pick} has the lowest {what} RMS ({score[pick]:.3f} px per point) "
             f"among models within 5 % of the best, with the fewest parameters ({int(fits[pick].free.sum())})"}
-
-
-#: Models that mean "a wide-angle lens": when one is requested, outliers are screened with
-#: the fisheye model instead of Heikkilä's pinhole.
-WIDE_MODELS = ("fisheye", "mrcal-splined")
 
 
 def screening_model(models) -> str:
@@ -313,7 +288,7 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
         data = data.select(keep)
         start = (start[0], heik.poses, start[2])
         opts["closed_form"] = start
-        heik = calibrate_heikkila1997(data, start=start)
+        heik = calibrate_heikkila1997(data, start=start, initial=heik.model)
         scr = heik if screen == "heikkila" else _screen_fit(screen, heik, opts, scr)
     heik_time = time.perf_counter() - t0
     _, _, cond = covariance(heik.model, heik.poses, heik.data, "pixel", heik.free)

@@ -169,7 +169,7 @@ def fit_inverse_model(model: PinholeBrown, step_px: int = 12) -> dict:
 
 
 def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, circular: bool = False,
-                           start=None, iterations: int = 3) -> Fitted:
+                           start=None, iterations: int = 3, initial: PinholeBrown | None = None) -> Fitted:
     """Heikkilä and Silvén's (1997) four-step calibration of a pinhole + ``k1 k2 p1 p2`` camera.
 
     Parameters
@@ -184,6 +184,9 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
         A step-1 result to reuse.
     iterations : int
         Step 2 <-> 3 iterations for circular targets.
+    initial : PinholeBrown, optional
+        A fitted model to start step 2 from instead of ``start``'s ``K`` with no distortion
+        (a refit after outliers were dropped starts at the previous optimum).
 
     Returns
     -------
@@ -206,7 +209,8 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
         diameter_m = diameter_m or board.dot_diameter
     K, poses, method = start if start is not None else closed_form_start(data)
     w, h = data.image_size
-    model = PinholeBrown((w, h), fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2])
+    model = (PinholeBrown((w, h), fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2]) if initial is None
+             else initial)
     model, poses, info = fit_bundle(model, poses, data, "pixel", HEIKKILA_FREE)
     used = data
     bias_stats = None

@@ -270,6 +270,32 @@ def _ray_angle(a, b):
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
 
 
+_RAY_CACHE: dict = {}
+
+
+def _grid_rays(model: CameraModel, step_px: float):
+    """Pixels of a grid every ``step_px`` over the image (valid rays only), their rays, and
+    the angle one pixel spans there (geometric mean of the x and y steps).
+
+    The last few grids are kept: export fits the same model's rays at several orders."""
+    w, h = model.image_size
+    key = (type(model).__name__, repr(model.to_dict()), float(step_px))
+    if key not in _RAY_CACHE:
+        cols = np.unique(np.append(np.arange(0.0, w - 0.5, step_px), w - 1.0))
+        rows = np.unique(np.append(np.arange(0.0, h - 0.5, step_px), h - 1.0))
+        cc, rr = np.meshgrid(cols, rows)
+        px = np.stack([cc.ravel(), rr.ravel()], axis=-1)
+        rays = model.unproject(px)
+        ok = np.all(np.isfinite(rays), axis=1) & (rays[:, 2] > 1e-6)
+        px, rays = px[ok], rays[ok]
+        ax = _ray_angle(model.unproject(px + [1.0, 0.0]), rays)
+        ay = _ray_angle(model.unproject(px + [0.0, 1.0]), rays)
+        while len(_RAY_CACHE) >= 4:
+            _RAY_CACHE.pop(next(iter(_RAY_CACHE)))
+        _RAY_CACHE[key] = (px, rays, np.sqrt(ax * ay))
+    return _RAY_CACHE[key]
+
+
 def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> tuple[PolyAngle, dict]:
     """Least-squares angle polynomial of ``order`` approximating a central camera model.
 
@@ -317,15 +343,7 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
     origin = np.asarray(model.project(np.array([0.0, 0.0, 1.0])), dtype=float)
     if not np.all(np.isfinite(origin)):
         raise InputError(f"{model.name}: the optical axis does not reach the image; cannot fit an angle polynomial")
-    cols = np.arange(0.0, w - 0.5, step_px)
-    rows = np.arange(0.0, h - 0.5, step_px)
-    cols = np.unique(np.append(cols, w - 1.0))
-    rows = np.unique(np.append(rows, h - 1.0))
-    cc, rr = np.meshgrid(cols, rows)
-    px = np.stack([cc.ravel(), rr.ravel()], axis=-1)
-    rays = model.unproject(px)
-    ok = np.all(np.isfinite(rays), axis=1) & (rays[:, 2] > 1e-6)
-    px, rays = px[ok], rays[ok]
+    px, rays, pixel_angle = _grid_rays(model, step_px)
     nt = n_monomials(order)
     if px.shape[0] < 3 * nt:
         raise InputError(f"{model.name}: too few valid rays ({px.shape[0]}) to fit {nt} terms")
@@ -343,11 +361,7 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
     dang = _ray_angle(pr, rays)
     # Pixel equivalent: angle error over the local angular size of a pixel (robust where the
     # model's own projection folds over outside its fitted domain).
-    rx = model.unproject(px + [1.0, 0.0])
-    ry = model.unproject(px + [0.0, 1.0])
-    ax = _ray_angle(rx, rays)
-    ay = _ray_angle(ry, rays)
-    dpx = dang / np.sqrt(ax * ay)
+    dpx = dang / pixel_angle
     err = {
         "order": order, "n_terms": nt, "n_samples": int(px.shape[0]),
         "max_px": float(np.nanmax(dpx)), "rms_px": float(np.sqrt(np.nanmean(dpx**2))),
