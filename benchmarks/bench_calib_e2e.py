@@ -53,7 +53,8 @@ def opencv_script(paths):
 
 def camchar_library(paths, out: Path, cv: bool):
     """The CLI's pipeline as library calls, timed per stage."""
-    from camchar.calib.calibrate import calibrate, parse_models
+    from camchar.calib.calibrate import calibrate
+    from camchar.calib.names import parse_models
     from camchar.calib.export import export_models
     from camchar.calib.inputs import from_detections
     from camchar.detect import detect_images, save_detections

@@ -63,9 +63,8 @@ def _board(pattern, cols, rows, spacing, dot_diameter=None, marker_size=None, di
 
 def _load(inputs, board, image_size, workers):
     """(CalibData, rejected views, DetectionSet or None)."""
-    from camchar.calib.inputs import from_detections, read_control_points
-
     if len(inputs) == 1 and inputs[0].lower().endswith(".json"):
+        from camchar.calib.inputs import from_detections
         from camchar.detect import load_detections
 
         dets = load_detections(inputs[0])
@@ -80,6 +79,8 @@ def _load(inputs, board, image_size, workers):
         data, rejected = from_detections(dets, inputs[0])
         return data, rejected, dets
     if len(inputs) == 1 and inputs[0].lower().endswith(".csv"):
+        from camchar.calib.inputs import read_control_points
+
         data = read_control_points(inputs[0], image_size)
         if board is not None:
             data.meta["board"] = board
@@ -94,11 +95,25 @@ def _load(inputs, board, image_size, workers):
                          "detections .json") from None
     from camchar.cli.common import progress
 
-    dets = detect_images(paths, board, workers=workers,
+    # worker processes search the images while this process loads the fitting modules (SciPy)
+    dets = detect_images(paths, board, workers=workers, executor="process", on_submitted=_import_fitting,
                          progress=lambda it: progress(it, total=len(paths), description="detecting"))
+    from camchar.calib.inputs import from_detections  # after detection: it needs SciPy (loading meanwhile)
+
     data, rejected = from_detections(dets, str(inputs[0]))
     data.meta["source"] = ", ".join(inputs)
     return data, rejected, dets
+
+
+def _import_fitting() -> None:
+    """Load what the fits need (about 0.6 s of imports) while detection runs elsewhere."""
+    try:
+        import camchar.calib.calibrate  # noqa: F401
+        import camchar.calib.export  # noqa: F401
+        import camchar.calib.formats  # noqa: F401
+        import mrcal  # noqa: F401 - writes the .cameramodel files
+    except Exception:  # noqa: BLE001 - the main thread's own import reports it
+        pass
 
 
 def register(app: typer.Typer) -> None:
@@ -121,14 +136,12 @@ def register(app: typer.Typer) -> None:
         order: Optional[int] = typer.Option(None, help="Also fit a polynomial angle model of this order (e.g. 5)."),
         image_size: Optional[str] = typer.Option(None, "--image-size", help="WIDTHxHEIGHT (control-point CSV)."),
         no_cv: bool = typer.Option(False, "--no-cv", help="Skip leave-views-out cross-validation."),
-        workers: int = typer.Option(2, help="Parallel detection workers."),
+        workers: int = typer.Option(2, help="Parallel detection worker processes."),
         force: bool = typer.Option(False, "--force", help="Overwrite existing results."),
         json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
     ) -> None:
         """Calibrate a camera: every requested model, with uncertainties, diagnostics and export files."""
-        from camchar.calib.calibrate import calibrate, parse_models
-        from camchar.calib.export import export_models
-        from camchar.detect import save_detections
+        from camchar.calib.names import parse_models
 
         names = parse_models(models, order)
         board = _board(pattern, cols, rows, spacing, dot_diameter, marker_size, dictionary)
@@ -136,9 +149,12 @@ def register(app: typer.Typer) -> None:
         check_writable(cal_path, force)
         check_writable(det_path, force)
         data, rejected, dets = _load(inputs, board, _parse_size(image_size), workers)
+        from camchar.calib.calibrate import calibrate
+        from camchar.calib.export import export_models
+        from camchar.detect import save_detections
+
         res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
-                        n_views_total=(len(dets.views) if dets is not None else None),
-                        on_model=(lambda n: None) if state.quiet else (lambda n: None))
+                        n_views_total=(len(dets.views) if dets is not None else None))
         files = export_models(res, out, force=force)  # checks every target before writing any
         if dets is not None:
             save_detections(det_path, dets, force=True)
