@@ -257,3 +257,31 @@ def test_warm_cross_validation_matches_cold_refits():
             errs.append(np.sum(_residuals(held)[0] ** 2, axis=1))
         cold = float(np.sqrt(np.mean(np.concatenate(errs))))
         assert abs(warm - cold) < 1e-3 * cold, (name, warm, cold)
+
+
+def test_refit_subsets_one_step_and_fallback():
+    # from the full optimum one step reaches each subset's optimum; from a poor start the
+    # gain-ratio check rejects the step and the subset is refitted: both match fit_bundle
+    import numpy as np
+
+    from camchar.calib import PinholeBrown
+    from camchar.calib.bundle import fit_bundle, refit_subsets, synthetic_data
+    from camchar.calib.calibrate import calibrate
+    from camchar.targets import Board
+
+    cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=321.0, cy=238.0, k1=-0.2, k2=0.05)
+    rng = np.random.default_rng(8)
+    poses = np.array([[*rng.normal(0, 0.35, 3), -0.1, -0.07, rng.uniform(0.35, 0.6)] for _ in range(10)])
+    data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses, noise_px=0.2, seed=2)
+    fr = calibrate(data, ["opencv5"], cross_validate=False).fits["opencv5"]
+    sub = [np.arange(0, 8), np.arange(2, 10)]
+    sd = np.sqrt(np.diag(fr.cov))[fr.free]
+    for start, want in ((fr.model, "one-step"), (fr.model.with_params(fr.model.params * [1.03, 1.03, 1, 1, 0.5, 0.5,
+                                                                                       1, 1, 1]), "refit")):
+        out = refit_subsets(start, fr.poses, fr.data, "pixel", fr.free, sub)
+        for (m, how), s in zip(out, sub):
+            assert how == want
+            ref, _, _ = fit_bundle(fr.model, fr.poses[s], fr.data.subset_views(s), "pixel", fr.free)
+            # within a fifth of a standard deviation of the subset's optimum (one step is not
+            # iterated to convergence; a refit is)
+            assert np.all(np.abs(m.params - ref.params)[fr.free] < (0.2 if how == "one-step" else 1e-3) * sd)

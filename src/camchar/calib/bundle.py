@@ -358,6 +358,69 @@ def _fit_sparse(model, poses, data, kind, free, max_nfev, ftol):
                           "message": str(sol.message), "method": "sparse"}
 
 
+def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str, free: np.ndarray,
+                  subsets) -> list[tuple[CameraModel, str]]:
+    """The model refitted to each subset of views, starting from the optimum of all views.
+
+    Leaving some views out moves the optimum little, so one Gauss-Newton step from the full
+    optimum usually lands on the subset's optimum; the step needs one Jacobian for all
+    subsets: per view, the Schur complement ``S_v = C_v - B_v^T A_v^-1 B_v`` of its pose block
+    and the reduced gradient ``s_v``, then ``dp = -(sum S_v)^-1 sum s_v`` over the subset.
+    The step is kept when the subset's cost falls by what the quadratic model predicts (within
+    20 %, a trust-region gain ratio); otherwise (nearly degenerate parameters, as in OpenCV's
+    rational model) the subset is refitted by :func:`fit_bundle` from the full optimum.
+
+    Parameters
+    ----------
+    subsets : sequence of (K,) int arrays
+        View indices of each subset.
+
+    Returns
+    -------
+    list of (CameraModel, str)
+        The refitted model and ``"one-step"`` or ``"refit"`` per subset.
+
+    References
+    ----------
+    - Triggs, B. et al. (2000). Bundle adjustment - a modern synthesis. Vision Algorithms:
+      Theory and Practice, LNCS 1883 (reduced camera system).
+    - Nocedal, J. and Wright, S. (2006). Numerical Optimization, 2nd ed., ch. 4 (gain ratio).
+    """
+    free = np.asarray(free, bool)
+    poses = np.asarray(poses, float)
+    V = data.n_views
+    r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
+    d_c = d_par[:, :, free]
+    A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
+    B = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_c)
+    C = _view_sums(data.view, V, np.swapaxes(d_c, 1, 2) @ d_c)
+    a = _view_sums(data.view, V, (np.swapaxes(d_pose, 1, 2) @ r[:, :, None])[:, :, 0])
+    c = _view_sums(data.view, V, (np.swapaxes(d_c, 1, 2) @ r[:, :, None])[:, :, 0])
+    cost_v = _view_sums(data.view, V, np.sum(r * r, axis=1)) / 2
+    X = _solve6(A, np.concatenate([B, a[:, :, None]], axis=2))  # A^-1 [B a]
+    S = C - np.swapaxes(B, 1, 2) @ X[:, :, :-1]
+    g = c - (np.swapaxes(B, 1, 2) @ X[:, :, -1:])[:, :, 0]
+    out = []
+    for sub in subsets:
+        sub = np.asarray(sub)
+        St, gt = S[sub].sum(axis=0), g[sub].sum(axis=0)
+        d = np.sqrt(np.maximum(np.diag(St), 1e-300))
+        step = -np.linalg.lstsq(St / np.outer(d, d), gt / d, rcond=None)[0] / d
+        predicted = -0.5 * float(gt @ step)
+        p = model.params.copy()
+        p[free] += step
+        m1 = model.with_params(p)
+        dsub = data.subset_views(sub)
+        _, r1, _, _ = _refine_poses(m1, poses[sub], dsub, kind, iters=POSE_MAX_ITERS, min_iters=2)
+        actual = float(cost_v[sub].sum()) - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
+        if predicted <= 1e-12 * max(float(cost_v[sub].sum()), 1e-300) or 0.8 <= actual / predicted <= 1.2:
+            out.append((m1, "one-step"))
+        else:
+            m2, _, _ = fit_bundle(model, poses[sub], dsub, kind, free)
+            out.append((m2, "refit"))
+    return out
+
+
 def fit_poses(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:
     """Refit only the view poses with the model fixed (used for held-out views)."""
     ps, _, _, _ = _refine_poses(model, np.asarray(poses, float), data, kind, iters=15)

@@ -39,7 +39,7 @@ from typing import Callable
 
 import numpy as np
 
-from camchar.calib.bundle import CalibData, covariance, evaluate, fit_bundle, fit_poses
+from camchar.calib.bundle import CalibData, covariance, evaluate, fit_poses, refit_subsets
 from camchar.calib.diagnostics import observability_warnings, projection_diff
 from camchar.calib.heikkila1997 import Fitted, calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
@@ -116,39 +116,37 @@ def _robust_outliers(res_px: np.ndarray, k: float = OUTLIER_K):
     return norm > k * max(sigma, 1e-6), sigma, norm
 
 
-def _warm_refit(name, fitted: Fitted, train, opts) -> Fitted:
-    """The model refitted to the views ``train``, started from the full-data optimum.
-
-    Models fitted by camchar's own bundle adjustment are refitted by it from the full fit's
-    parameters and poses (a few Levenberg-Marquardt steps from a nearby optimum: the same
-    optimum a cold fit of the subset reaches, at a fraction of the cost); the others
-    (mrcal's) by their registry fit, seeded the same way."""
-    dtr = fitted.data.subset_views(train)
-    if not name.startswith("mrcal"):
-        m, ps, _ = fit_bundle(fitted.model, fitted.poses[train], dtr, fitted.kind, fitted.free)
-        return Fitted(m, ps, dtr, fitted.kind, fitted.free)
-    return _fitter(name)(dtr, (fitted.model, fitted.poses[train]), dict(opts))
-
-
 def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
+    """RMS per point of held-out views over ``folds`` leave-views-out refits (and their count).
+
+    Models fitted by camchar's own bundle adjustment are refitted to each training subset by
+    :func:`~camchar.calib.bundle.refit_subsets` from the full optimum; mrcal's by their
+    registry fit, seeded the same way. The held-out views' poses are then fitted with the
+    camera fixed."""
     data = fitted.data
     V = data.n_views
     if V < 6:
         return None, 0
     k = min(folds, V // 2)
     order = np.arange(V)
+    tests = [order[f::k] for f in range(k)]
+    trains = [np.setdiff1d(order, t) for t in tests]
+    if name.startswith("mrcal"):
+        models = []
+        for tr in trains:
+            try:
+                models.append(_fitter(name)(data.subset_views(tr), (fitted.model, fitted.poses[tr]), dict(opts)).model)
+            except Exception:  # noqa: BLE001 - a fold that fails is left out of the estimate
+                models.append(None)
+    else:
+        models = [m for m, _ in refit_subsets(fitted.model, fitted.poses, data, fitted.kind, fitted.free, trains)]
     errs = []
-    for f in range(k):
-        test = order[f::k]
-        train = np.setdiff1d(order, test)
-        try:
-            ft = _warm_refit(name, fitted, train, opts)
-        except Exception:  # noqa: BLE001 - a fold that fails is left out of the estimate
+    for test, m in zip(tests, models):
+        if m is None:
             continue
         dte = data.subset_views(test)
-        ps = fit_poses(ft.model, fitted.poses[test], dte, ft.kind)
-        held = Fitted(ft.model, ps, dte, ft.kind, ft.free)
-        rpx, _ = _residuals(held)
+        ps = fit_poses(m, fitted.poses[test], dte, fitted.kind)
+        rpx, _ = _residuals(Fitted(m, ps, dte, fitted.kind, fitted.free))
         errs.append(np.sum(rpx**2, axis=1))
     if not errs:
         return None, 0
