@@ -57,5 +57,29 @@ for _name in _COMMANDS:
 
 
 def main() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point.
+
+    Ends with ``os._exit`` after the exit handlers and a flush: the interpreter's own teardown
+    of NumPy, SciPy, OpenCV and mrcal takes about 0.15 s and writes nothing (every result is
+    already on disk, written atomically)."""
+    import atexit
+    import os
+    import sys
+
+    try:
+        app()
+        code = 0
+    except SystemExit as e:
+        code = e.code
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):
+        print(code, file=sys.stderr)
+        code = 1
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # closed pipe: nothing more can be said
+            pass
+    os._exit(code)
