@@ -5,9 +5,11 @@ region (:func:`camchar.detect.locate.chessboard_regions`: saddle points linked i
 lattice) and runs the classic ``cv2.findChessboardCorners`` (adaptive threshold, normalised
 image; then ``cv2.cornerSubPix``) and ``cv2.findChessboardCornersSB`` on the crop: 1-5 ms
 per image instead of 40-80 ms for SB on the whole frame, and small, steep boards that the
-classic detector misses in the full frame are found in the crop. When no region yields the
-board, SB runs on the whole image with ``CALIB_CB_NORMALIZE_IMAGE`` (and, when no region was
-found at all, ``CALIB_CB_EXHAUSTIVE`` and the classic detector after it). SB's costly
+classic detector misses in the full frame are found in the crop. When every region found
+was searched in vain the image is given up (the saddle points found no other board-like
+group); with no region, or one too large to crop, SB runs on the whole image with
+``CALIB_CB_NORMALIZE_IMAGE`` (and, when no region could be searched, ``CALIB_CB_EXHAUSTIVE``
+and the classic detector after it). SB's costly
 ``CALIB_CB_ACCURACY`` stage is left out: the symmetry refinement that follows
 (:func:`camchar.detect.refine.refine_corners_symmetric`) makes it redundant (0.034 px median
 error against rendered truth). The corners are then put into the canonical order of
@@ -76,9 +78,15 @@ def _sb(gray, cols, rows, flags, offset=(0, 0)):
     return None
 
 
+#: A board region larger than this fraction of the image is searched as the full frame.
+CROP_MAX_AREA = 0.7
+
+
 def _find(gray, cols, rows, classic, quick_first=False):
-    boxes = chessboard_regions(gray, cols * rows) if quick_first else []
-    for x0, y0, x1, y1 in boxes:
+    boxes = chessboard_regions(gray, cols * rows, max_area_fraction=CROP_MAX_AREA, include_large=True) if quick_first else []
+    H, W = gray.shape[:2]
+    small = [b for b in boxes if (b[2] - b[0]) * (b[3] - b[1]) <= CROP_MAX_AREA * W * H]
+    for x0, y0, x1, y1 in small:
         # The board's region first: the detectors are several times faster on it, and the
         # classic one (1-5 ms to find a board, tens of ms to fail on a crop) finds small, steep
         # boards there that it misses in the full frame.
@@ -90,14 +98,17 @@ def _find(gray, cols, rows, classic, quick_first=False):
         px = _sb(crop, cols, rows, 0, off)
         if px is not None:
             return px, _HOW["sb"] + " (board region)"
-    # The full frame. After located board regions defeated the detectors (the board is too
-    # steep or small, or a region was clutter) only SB's quick pass runs: its exhaustive pass
-    # and the classic search cost 0.3 s and up to 1 s when they fail.
-    for flags in ((SB_QUICK_FLAGS[:1] if boxes else SB_QUICK_FLAGS) if quick_first else (SB_FLAGS,)):
+    if small and len(small) == len(boxes):
+        # Every linked group of corners was searched and none is the board (too steep or
+        # small for the detectors): the full frame holds nothing else that looks like one.
+        return None, ""
+    # The full frame: no region, or one too large to crop. SB's exhaustive pass and the
+    # classic search (0.3 s and up to 1 s when they fail) only when no region was searched.
+    for flags in ((SB_QUICK_FLAGS[:1] if small else SB_QUICK_FLAGS) if quick_first else (SB_FLAGS,)):
         px = _sb(gray, cols, rows, flags)
         if px is not None:
             return px, _HOW["sb"]
-    if not classic or boxes:
+    if not classic or small:
         return None, ""
     px = _classic(gray, cols, rows)
     if px is not None:

@@ -98,7 +98,8 @@ def _components(adj: np.ndarray) -> np.ndarray:
 
 
 def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8,
-                       max_area_fraction: float = 0.7, max_regions: int = 3) -> list[tuple[int, int, int, int]]:
+                       max_area_fraction: float = 0.7, max_regions: int = 3,
+                       include_large: bool = False) -> list[tuple[int, int, int, int]]:
     """Bounding boxes ``(x0, y0, x1, y1)`` (pixels, ``x1``/``y1`` exclusive) likely to hold the board.
 
     Parameters
@@ -113,7 +114,10 @@ def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float 
     max_area_fraction : float
         A box larger than this fraction of the image is not worth cropping and is left out.
     max_regions : int
-        At most this many boxes.
+        At most this many boxes (of each kind).
+    include_large : bool
+        Append the boxes too large to crop after the others (a sign of a board filling the
+        frame: the caller searches the whole image).
 
     Returns
     -------
@@ -125,7 +129,7 @@ def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float 
     if len(pts0) < n_corners // 2:
         return []
     H, W = gray.shape[:2]
-    boxes = []
+    boxes, large = [], []
     # Weak maxima (texture, clutter) below a fraction of the typical strong response go; a
     # board in a busy scene links to clutter at the low threshold and stands alone at the high.
     typical = np.median(val0[: max(n_corners // 2, 1)])
@@ -147,10 +151,10 @@ def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float 
             x0, y0 = np.floor(pts[sel].min(axis=0) - m).astype(int)
             x1, y1 = np.ceil(pts[sel].max(axis=0) + m).astype(int)
             box = (int(max(x0, 0)), int(max(y0, 0)), int(min(x1, W)), int(min(y1, H)))
-            if (box[2] - box[0]) * (box[3] - box[1]) <= max_area_fraction * W * H and not any(
-                    _overlap(box, b) > 0.7 for b in boxes):  # the same group again, seen at the other threshold
-                boxes.append(box)
-    return boxes[:max_regions]
+            kind = boxes if (box[2] - box[0]) * (box[3] - box[1]) <= max_area_fraction * W * H else large
+            if not any(_overlap(box, b) > 0.7 for b in kind):  # the same group again, at the other threshold
+                kind.append(box)
+    return boxes[:max_regions] + (large[:max_regions] if include_large else [])
 
 
 def locate_chessboard(gray: np.ndarray, n_corners: int, **kwargs) -> tuple[int, int, int, int] | None:
