@@ -123,16 +123,16 @@ def test_process_workers_equal_threads(tmp_path, small_views):
     assert r.stdout.split() == [str(len(small_views)), "1"]
 
 
-def test_no_fork_beside_other_threads(monkeypatch):
+def test_no_fork_beside_other_threads():
     import threading
 
-    from camchar.detect import batch
+    from camchar.parallel import can_fork, fork_map, fork_pool
 
     ev = threading.Event()
     t = threading.Thread(target=ev.wait)
     t.start()
     try:
-        assert batch._process_pool(2) is None
+        assert not can_fork() and fork_pool(2) is None and fork_map(abs, [1, -2]) is None
     finally:
         ev.set()
         t.join()

@@ -47,6 +47,7 @@ from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
 from camchar.calib.result import CalibrationResult, FitResult
 from camchar.calib.names import ALL_MODELS, DEFAULT_MODELS, WIDE_MODELS, check_model_name, parse_models
 from camchar.errors import InputError
+from camchar.parallel import fork_map
 
 __all__ = ["calibrate", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "parse_models", "finish_fit",
            "screening_model"]
@@ -222,7 +223,7 @@ def _screen_fit(name, heik: Fitted, opts, previous: Fitted | None = None) -> Fit
 
 def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
               cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
-              on_model: Callable[[str], None] | None = None) -> CalibrationResult:
+              on_model: Callable[[str], None] | None = None, workers: int = 1) -> CalibrationResult:
     """Fit every model in ``models`` to ``data`` and compare them.
 
     Parameters
@@ -233,6 +234,11 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
         Names from :data:`FITS` or ``polyN``.
     rejected : list of dict, optional
         Views left out before this call (``{image, reason}``), carried into the summary.
+    on_model : callable, optional
+        Called with each model's name before the fits start.
+    workers : int
+        Worker processes for the fits after Heikkilä's (forked where that is safe, see
+        :mod:`camchar.parallel`; 1: in this process).
 
     Returns
     -------
@@ -298,9 +304,7 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
         "n_points_used": int(data.n_points), "rejected": rejected, "n_outliers": len(outliers),
         "screening_model": screen,
     })
-    for name in models:
-        if on_model:
-            on_model(name)
+    def one(name):
         t1 = time.perf_counter()
         try:
             if name == "heikkila":
@@ -308,15 +312,21 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
             elif name == screen and scr is not heik:
                 fitted = scr  # the screening fit is this model's fit on the screened data
             else:
-                fitted = _fitter(name)(heik.data if name != "heikkila" else data, (heik.model, heik.poses), opts)
-            fr = finish_fit(name, fitted, t1, opts, outliers, cross_validate)
-        except InputError as e:
-            res.warnings.append(f"{name}: not fitted: {e.message}")
-            continue
-        except ImportError as e:
-            res.warnings.append(f"{name}: not fitted: {e}")
-            continue
-        res.fits[name] = fr
+                fitted = _fitter(name)(heik.data, (heik.model, heik.poses), opts)
+            return finish_fit(name, fitted, t1, opts, outliers, cross_validate), None
+        except (InputError, ImportError) as e:
+            return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"
+
+    for name in models:
+        if on_model:
+            on_model(name)
+    # the models are independent from here on: forked workers fit them side by side
+    done = fork_map(one, models, workers) if workers > 1 else None
+    for name, (fr, warning) in zip(models, done or [one(n) for n in models]):
+        if fr is None:
+            res.warnings.append(warning)
+        else:
+            res.fits[name] = fr
     if outliers:
         res.warnings.append(f"{len(outliers)} point(s) dropped as outliers (see each model's 'outliers')")
     if len(rejected):

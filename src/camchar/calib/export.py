@@ -56,6 +56,7 @@ from pathlib import Path
 
 from camchar.calib.polyangle import PolyAngle
 from camchar.io.atomic import check_writable
+from camchar.parallel import fork_map
 
 __all__ = ["export_models", "EXPORT_FORMATS", "POLY1_KEY", "approximation_lines"]
 
@@ -89,7 +90,7 @@ def _plan(result, formats):
     return plan
 
 
-def export_models(result, out_dir, force: bool = False, formats=None) -> dict[str, dict[str, str]]:
+def export_models(result, out_dir, force: bool = False, formats=None, workers: int = 1) -> dict[str, dict[str, str]]:
     """Write each fitted model of ``result`` in every export format that can express it.
 
     Parameters
@@ -104,6 +105,9 @@ def export_models(result, out_dir, force: bool = False, formats=None) -> dict[st
         :class:`~camchar.errors.OutputExistsError` before anything is written.
     formats : sequence of str, optional
         Subset of :data:`EXPORT_FORMATS` (default all).
+    workers : int
+        Worker processes writing the models' files side by side (forked where that is
+        safe, see :mod:`camchar.parallel`; 1: in this process).
 
     Returns
     -------
@@ -132,23 +136,37 @@ def export_models(result, out_dir, force: bool = False, formats=None) -> dict[st
     for _, _, _, fn, _ in plan:
         check_writable(out / fn, force)
     out.mkdir(parents=True, exist_ok=True)
+
+    def write_all(name):
+        done = []
+        for n, key, fmt, fn, kw in plan:
+            if n != name:
+                continue
+            try:
+                done.append((key, fn, write_model(out / fn, result.fits[name].model, fmt, force=True, **kw), None))
+            except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
+                done.append((key, fn, None, f"{name}: {fn} not written ({e})"))
+        return done
+
+    names = list(result.fits)
+    # the models' files are independent: forked workers write them side by side
+    per_model = fork_map(write_all, names, workers) if workers > 1 else None
     written: dict[str, dict[str, str]] = {name: {} for name in result.fits}
     approx: dict[str, list] = {}
-    for name, key, fmt, fn, kw in plan:
+    for name, done in zip(names, per_model or [write_all(n) for n in names]):
         fr = result.fits[name]
-        try:
-            info = write_model(out / fn, fr.model, fmt, force=True, **kw)
-        except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
-            result.warnings.append(f"{name}: {fn} not written ({e})")
-            continue
-        fr.files[key] = fn
-        written[name][key] = fn
-        for a in info.get("approximation") or []:
-            if a and a.get("n_samples"):
-                approx.setdefault(name, []).append({
-                    "order": int(a["order"]), "file": fn, "n_samples": int(a["n_samples"]),
-                    "max_px": float(a["max_px"]), "rms_px": float(a["rms_px"]),
-                    "max_mrad": float(a["max_mrad"]), "rms_mrad": float(a["rms_mrad"])})
+        for key, fn, info, error in done:
+            if error:
+                result.warnings.append(error)
+                continue
+            fr.files[key] = fn
+            written[name][key] = fn
+            for a in info.get("approximation") or []:
+                if a and a.get("n_samples"):
+                    approx.setdefault(name, []).append({
+                        "order": int(a["order"]), "file": fn, "n_samples": int(a["n_samples"]),
+                        "max_px": float(a["max_px"]), "rms_px": float(a["rms_px"]),
+                        "max_mrad": float(a["max_mrad"]), "rms_mrad": float(a["rms_mrad"])})
     for name, fr in result.fits.items():
         if name in approx:
             fr.imagecal_approximation = approx[name]

@@ -7,13 +7,20 @@ newcomer finds ``camchar detect`` in ``cli/detect.py``. A module that fails to i
 
 from __future__ import annotations
 
-import importlib
+import os
+
+# Before NumPy loads: camchar's matrices are small, and OpenBLAS's threads only spin on them
+# (a calibration fits 15 % faster on one BLAS thread, and forked workers would each start
+# two). A user's own setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import importlib  # noqa: E402
 from typing import Optional
 
-import typer
+import typer  # noqa: E402
 
-from camchar import __version__
-from camchar.cli.common import state
+from camchar import __version__  # noqa: E402
+from camchar.cli.common import state  # noqa: E402
 
 app = typer.Typer(
     name="camchar",
@@ -63,7 +70,6 @@ def main() -> None:
     of NumPy, SciPy, OpenCV and mrcal takes about 0.15 s and writes nothing (every result is
     already on disk, written atomically)."""
     import atexit
-    import os
     import sys
 
     try:

@@ -111,7 +111,6 @@ def _import_fitting() -> None:
         import camchar.calib.calibrate  # noqa: F401
         import camchar.calib.export  # noqa: F401
         import camchar.calib.formats  # noqa: F401
-        import mrcal  # noqa: F401 - writes the .cameramodel files
     except Exception:  # noqa: BLE001 - the main thread's own import reports it
         pass
 
@@ -136,7 +135,7 @@ def register(app: typer.Typer) -> None:
         order: Optional[int] = typer.Option(None, help="Also fit a polynomial angle model of this order (e.g. 5)."),
         image_size: Optional[str] = typer.Option(None, "--image-size", help="WIDTHxHEIGHT (control-point CSV)."),
         no_cv: bool = typer.Option(False, "--no-cv", help="Skip leave-views-out cross-validation."),
-        workers: int = typer.Option(2, help="Parallel detection worker processes."),
+        workers: int = typer.Option(2, help="Worker processes for detection and for the fits."),
         force: bool = typer.Option(False, "--force", help="Overwrite existing results."),
         json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
     ) -> None:
@@ -154,8 +153,8 @@ def register(app: typer.Typer) -> None:
         from camchar.detect import save_detections
 
         res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
-                        n_views_total=(len(dets.views) if dets is not None else None))
-        files = export_models(res, out, force=force)  # checks every target before writing any
+                        n_views_total=(len(dets.views) if dets is not None else None), workers=workers)
+        files = export_models(res, out, force=force, workers=workers)  # checks every target before writing any
         if dets is not None:
             save_detections(det_path, dets, force=True)
         res.save(cal_path, force=True)

@@ -14,8 +14,8 @@ The batch never stops at a bad image. Images are processed by a pool of ``worker
 threads, each reading and detecting its own files; OpenCV releases the GIL and its own
 threading is set to one thread per call meanwhile, so two workers use two cores (nothing
 to start or pickle, and no ``__main__`` guard needed in scripts). ``executor="process"``
-forks worker processes instead (where the platform can fork): the caller's own thread then
-runs beside them without sharing their interpreter lock, which is how ``camchar
+forks worker processes instead (where it is safe, see :mod:`camchar.parallel`): the
+caller's own thread then runs beside them without sharing their interpreter lock, which is how ``camchar
 calibrate`` loads its fitting modules while the images are searched (``on_submitted``).
 
 Examples
@@ -33,11 +33,8 @@ from __future__ import annotations
 
 import contextlib
 import glob
-import multiprocessing
 import os
 import re
-import threading
-import warnings
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -49,6 +46,7 @@ import numpy as np
 from camchar.detect.board import detect_board
 from camchar.detect.result import Detection, DetectionSet
 from camchar.errors import InputError
+from camchar.parallel import fork_pool, one_opencv_thread
 from camchar.targets import Board
 
 __all__ = ["IMAGE_SUFFIXES", "expand_inputs", "read_image", "detect_one", "detect_images", "collect_video_frames",
@@ -153,19 +151,6 @@ def detect_one(source: str, board: Board, image: np.ndarray | None = None, optio
     return det
 
 
-class _OneOpenCVThread:
-    """Within the block, OpenCV uses one thread per call: the batch's own threads share the
-    cores instead (OpenCV releases the GIL, so Python threads run its detectors in parallel,
-    with no process start-up and nothing to pickle)."""
-
-    def __enter__(self):
-        self._n = cv2.getNumThreads()
-        cv2.setNumThreads(1)
-
-    def __exit__(self, *exc):
-        cv2.setNumThreads(self._n)
-
-
 def collect_video_frames(path: str | Path, every: int = 1) -> list[str]:
     """Names ``"path#frame=N"`` of every ``every``-th frame of a video.
 
@@ -210,25 +195,8 @@ def _video_frames(path: str, frames: Sequence[int]):
         cap.release()
 
 
-def _process_init() -> None:
-    cv2.setNumThreads(1)
-
-
 def _process_task(args) -> Detection:
     return detect_one(*args)
-
-
-def _process_pool(workers: int):
-    """A forked pool, or ``None`` (the caller uses threads) where the platform cannot fork or
-    other threads run: a fork copies only the calling thread, and a lock another thread held
-    would stay locked in the child forever."""
-    if "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
-        return None
-    with warnings.catch_warnings():
-        # Python counts native threads too: OpenBLAS's (it stops them itself before a fork)
-        # and OpenCV's (stopped by the caller); no Python thread runs (checked above).
-        warnings.filterwarnings("ignore", message=r"This process .* is multi-threaded", category=DeprecationWarning)
-        return multiprocessing.get_context("fork").Pool(workers, initializer=_process_init)
 
 
 def _mark_sizes(views: list[Detection], expected: tuple[int, int] | None) -> tuple[int, int] | None:
@@ -295,12 +263,13 @@ def detect_images(
     views: list[Detection | None] = [None] * len(sources)
     total = len(sources)
     use_pool = workers > 1 and total >= 2 * workers
-    one_thread = _OneOpenCVThread() if use_pool else contextlib.nullcontext()
-    # OpenCV's own threads stop before a fork (a forked child has only the forking thread and
-    # would wait forever on a copied pool), and the pools start before a progress display
-    # starts its thread
+    # One OpenCV thread per call while the batch's own workers share the cores (and none
+    # running when worker processes fork); the pools start before a progress display starts
+    # its thread.
+    one_thread = one_opencv_thread() if use_pool else contextlib.nullcontext()
     one_thread.__enter__()
-    procs = _process_pool(workers) if use_pool and executor == "process" and files else None
+    procs = (fork_pool(workers, nice=5 if on_submitted else 0) if use_pool and executor == "process" and files
+             else None)
     pool = ThreadPoolExecutor(max_workers=workers) if use_pool and (procs is None or video) else None
 
     def finished():

@@ -1,0 +1,99 @@
+"""Forked worker processes for independent pieces of work, where forking is safe.
+
+A fork copies the whole process (imported modules, data) at once, so workers start in a few
+milliseconds and need nothing pickled but their results. It also copies only the calling
+thread: a lock another thread held stays locked in the child forever. So camchar forks only
+where the platform can, from a process with no other Python thread, and with OpenCV's own
+thread pool stopped first (:func:`one_opencv_thread`); OpenBLAS stops its threads itself
+before a fork. Elsewhere the callers fall back to threads or to serial work.
+
+Examples
+--------
+>>> out = fork_map(lambda x: x * x, [1, 2, 3], workers=2)
+>>> out is None or out == [1, 4, 9]
+True
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import threading
+import warnings
+from typing import Any, Callable, Iterator, Sequence
+
+import cv2
+
+__all__ = ["can_fork", "fork_pool", "fork_map", "one_opencv_thread"]
+
+
+@contextlib.contextmanager
+def one_opencv_thread() -> Iterator[None]:
+    """Within the block OpenCV runs each call on one thread (its pool stopped); restored after."""
+    n = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(n)
+
+
+def can_fork() -> bool:
+    """True where ``fork`` exists and no other Python thread runs in this process."""
+    return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+
+
+def _init(nice: int) -> None:
+    cv2.setNumThreads(1)
+    if nice:
+        try:
+            os.nice(nice)
+        except OSError:  # not allowed here: run at the parent's priority
+            pass
+
+
+def fork_pool(workers: int, nice: int = 0):
+    """A :class:`multiprocessing.pool.Pool` of forked workers (one OpenCV thread each), or
+    ``None`` when :func:`can_fork` says no. Call inside :func:`one_opencv_thread`.
+
+    ``nice`` lowers the workers' scheduling priority: the parent's own work, when it is on
+    the critical path (``camchar calibrate`` loading SciPy while images are searched), then
+    gets a core to itself instead of a third of two."""
+    if not can_fork():
+        return None
+    with warnings.catch_warnings():
+        # Python counts native threads too (OpenBLAS's, which it stops itself before a fork)
+        warnings.filterwarnings("ignore", message=r"This process .* is multi-threaded", category=DeprecationWarning)
+        return multiprocessing.get_context("fork").Pool(workers, initializer=_init, initargs=(nice,))
+
+
+_TASK: tuple[Callable, Sequence] | None = None
+
+
+def _run(i: int) -> Any:
+    fn, items = _TASK
+    return fn(items[i])
+
+
+def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2) -> list | None:
+    """``[fn(x) for x in items]`` computed in forked workers, in order.
+
+    ``fn`` may be any callable (a closure too): the workers inherit it with the process, and
+    only the results travel back (they must pickle). Returns ``None``, having done nothing,
+    when there is too little work to share or forking is not safe here (see :func:`can_fork`);
+    the caller then does the work itself.
+    """
+    global _TASK
+    items = list(items)
+    if workers < 2 or len(items) < 2 or not can_fork():
+        return None
+    with one_opencv_thread():
+        _TASK = (fn, items)
+        pool = fork_pool(min(workers, len(items)))
+        try:
+            return pool.map(_run, range(len(items)), chunksize=1)
+        finally:
+            pool.terminate()
+            pool.join()
+            _TASK = None
