@@ -1,0 +1,48 @@
+"""Fits and exports in forked workers give what the serial path gives (run in a fresh
+interpreter: a test process may have threads, and then camchar does not fork, by design)."""
+
+import subprocess
+import sys
+
+SCRIPT = r"""
+import sys, tempfile, pathlib, threading
+import numpy as np
+from camchar.calib import PinholeBrown
+from camchar.calib.bundle import synthetic_data
+from camchar.calib.calibrate import calibrate
+from camchar.calib.export import export_models
+from camchar.parallel import can_fork, fork_map
+from camchar.targets import Board
+
+assert can_fork(), threading.enumerate()
+assert fork_map(lambda x: x * 2, [1, 2, 3]) == [2, 4, 6]
+cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=321.0, cy=238.0, k1=-0.2, k2=0.05)
+rng = np.random.default_rng(1)
+poses = np.array([[*rng.normal(0, 0.35, 3), -0.1, -0.07, rng.uniform(0.35, 0.6)] for _ in range(8)])
+data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses, noise_px=0.2)
+models = ["heikkila", "poly1", "poly3", "opencv5"]
+serial = calibrate(data, models, workers=1)
+forked = calibrate(data, models, workers=2)
+assert list(serial.fits) == list(forked.fits) == models
+for n in models:
+    a, b = serial.fits[n], forked.fits[n]
+    assert np.allclose(a.model.params, b.model.params, rtol=1e-12, atol=1e-12), n
+    assert a.cv_rms_px == b.cv_rms_px and np.allclose(a.cov, b.cov, equal_nan=True), n
+    assert a.warnings == b.warnings, n
+d1, d2 = pathlib.Path(tempfile.mkdtemp()), pathlib.Path(tempfile.mkdtemp())
+f1 = export_models(serial, d1, workers=1)
+f2 = export_models(forked, d2, workers=2)
+assert f1 == f2
+for p in sorted(d1.iterdir()):
+    t1, t2 = p.read_text(), (d2 / p.name).read_text()
+    strip = lambda t: [l for l in t.splitlines() if not any(w in l.lower() for w in ("created", "date", "written 20"))]
+    assert strip(t1) == strip(t2), p.name
+assert serial.fits["heikkila"].imagecal_approximation == forked.fits["heikkila"].imagecal_approximation
+print("ok", len(f1))
+"""
+
+
+def test_forked_fits_and_exports_equal_serial():
+    r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.stdout.split() == ["ok", "4"]
