@@ -76,13 +76,15 @@ def _run(i: int) -> Any:
     return fn(items[i])
 
 
-def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2) -> list | None:
+def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
+             meanwhile: Callable[[], None] | None = None) -> list | None:
     """``[fn(x) for x in items]`` computed in forked workers, in order.
 
     ``fn`` may be any callable (a closure too): the workers inherit it with the process, and
-    only the results travel back (they must pickle). Returns ``None``, having done nothing,
-    when there is too little work to share or forking is not safe here (see :func:`can_fork`);
-    the caller then does the work itself.
+    only the results travel back (they must pickle). ``meanwhile`` runs in this process while
+    the workers work. Returns ``None``, having done nothing, when there is too little work to
+    share or forking is not safe here (see :func:`can_fork`); the caller then does the work
+    itself.
     """
     global _TASK
     items = list(items)
@@ -92,7 +94,10 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2) -> lis
         _TASK = (fn, items)
         pool = fork_pool(min(workers, len(items)))
         try:
-            return pool.map(_run, range(len(items)), chunksize=1)
+            pending = pool.map_async(_run, range(len(items)), chunksize=1)
+            if meanwhile is not None:
+                meanwhile()
+            return pending.get()
         finally:
             pool.terminate()
             pool.join()

@@ -223,7 +223,8 @@ def _screen_fit(name, heik: Fitted, opts, previous: Fitted | None = None) -> Fit
 
 def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
               cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
-              on_model: Callable[[str], None] | None = None, workers: int = 1) -> CalibrationResult:
+              on_model: Callable[[str], None] | None = None, workers: int = 1,
+              meanwhile: Callable[[], None] | None = None) -> CalibrationResult:
     """Fit every model in ``models`` to ``data`` and compare them.
 
     Parameters
@@ -239,6 +240,8 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
     workers : int
         Worker processes for the fits after Heikkilä's (forked where that is safe, see
         :mod:`camchar.parallel`; 1: in this process).
+    meanwhile : callable, optional
+        Run in this process while worker processes fit (not called when the fits run here).
 
     Returns
     -------
@@ -321,7 +324,7 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
         if on_model:
             on_model(name)
     # the models are independent from here on: forked workers fit them side by side
-    done = fork_map(one, models, workers) if workers > 1 else None
+    done = fork_map(one, models, workers, meanwhile) if workers > 1 else None
     for name, (fr, warning) in zip(models, done or [one(n) for n in models]):
         if fr is None:
             res.warnings.append(warning)

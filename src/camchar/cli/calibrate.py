@@ -115,6 +115,14 @@ def _import_fitting() -> None:
         pass
 
 
+def _import_mrcal() -> None:
+    """mrcal writes the .cameramodel files: loaded while worker processes fit (0.14 s)."""
+    try:
+        import mrcal  # noqa: F401
+    except Exception:  # noqa: BLE001 - the export reports it
+        pass
+
+
 def register(app: typer.Typer) -> None:
     @app.command("calibrate")
     @handle_errors
@@ -153,7 +161,8 @@ def register(app: typer.Typer) -> None:
         from camchar.detect import save_detections
 
         res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
-                        n_views_total=(len(dets.views) if dets is not None else None), workers=workers)
+                        n_views_total=(len(dets.views) if dets is not None else None), workers=workers,
+                        meanwhile=_import_mrcal)
         files = export_models(res, out, force=force, workers=workers)  # checks every target before writing any
         if dets is not None:
             save_detections(det_path, dets, force=True)
