@@ -9,12 +9,13 @@ classic detector misses in the full frame are found in the crop. When every regi
 was searched in vain the image is given up (the saddle points found no other board-like
 group); with no region, or one too large to crop, SB runs on the whole image with
 ``CALIB_CB_NORMALIZE_IMAGE`` (and, when no region could be searched, ``CALIB_CB_EXHAUSTIVE``
-and the classic detector after it). SB's costly
-``CALIB_CB_ACCURACY`` stage is left out: the symmetry refinement that follows
-(:func:`camchar.detect.refine.refine_corners_symmetric`) makes it redundant (0.034 px median
-error against rendered truth). The corners are then put into the canonical order of
-:mod:`camchar.detect.ordering`. With ``refine=None`` SB runs alone with
-``CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY | CALIB_CB_NORMALIZE_IMAGE``.
+and the classic detector after it). SB's costly ``CALIB_CB_ACCURACY`` stage is left out: the
+symmetry refinement that follows (:func:`camchar.detect.refine.refine_corners_symmetric`)
+makes it redundant (0.034 px median error against rendered truth). The corners are then put
+into the canonical order of :mod:`camchar.detect.ordering`. With ``refine=None`` (OpenCV's
+corners as they come) no region is searched: SB runs on the whole image with
+``CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY | CALIB_CB_NORMALIZE_IMAGE``, then the classic
+detector.
 
 References
 ----------
