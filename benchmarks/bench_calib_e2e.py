@@ -14,16 +14,19 @@ Rendering the images is not timed.
 from __future__ import annotations
 
 import os
-import statistics
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI (before NumPy loads)
 
-from camchar.targets import Board
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from camchar.targets import Board  # noqa: E402
 
 QUICK = "--quick" in sys.argv
 N_VIEWS = 12 if QUICK else 30
@@ -72,7 +75,7 @@ def camchar_cmd(folder: Path, out: Path, extra=()):
 
 
 def library_stages(paths, out: Path):
-    """The CLI's pipeline as library calls (worker processes for detection), timed per stage."""
+    """The CLI's pipeline as library calls (two worker processes, as the CLI), timed per stage."""
     from camchar.calib.calibrate import calibrate
     from camchar.calib.export import export_models
     from camchar.calib.inputs import from_detections
@@ -84,15 +87,15 @@ def library_stages(paths, out: Path):
     t["detect (2 worker processes)"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     data, rejected = from_detections(dets, str(paths[0].parent))
-    res = calibrate(data, parse_models(MODELS), rejected=rejected, n_views_total=len(dets.views))
-    t["fit + diagnostics + cross-validation"] = time.perf_counter() - t1
+    res = calibrate(data, parse_models(MODELS), rejected=rejected, n_views_total=len(dets.views), workers=2)
+    t["fit + diagnostics + cross-validation (2 worker processes)"] = time.perf_counter() - t1
     t2 = time.perf_counter()
-    export_models(res, out, force=True)
+    export_models(res, out, force=True, workers=2)
     save_detections(out / "detections.json", dets, force=True)
     res.save(out / "calibration.json", force=True)
     t["export + json"] = time.perf_counter() - t2
     for name, fr in res.fits.items():
-        t[f"  of which {name} fit"] = fr.fit_time_s
+        t[f"  {name} fit (its worker's time)"] = fr.fit_time_s
     return res, dets, t
 
 
