@@ -93,8 +93,11 @@ def _f(x):
 
 
 def _arr(a):
+    """Nested lists of floats, non-finite values as None (JSON null)."""
     a = np.asarray(a, float)
-    return [[_f(v) for v in row] for row in a] if a.ndim == 2 else [_f(v) for v in a]
+    if np.all(np.isfinite(a)):
+        return a.tolist()
+    return np.where(np.isfinite(a), a, None).tolist()
 
 
 @dataclass

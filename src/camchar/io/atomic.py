@@ -101,7 +101,7 @@ def dumps_json(obj: Any, indent: int = 2) -> str:
                 return "{}"
             items = (f"{inner}{json.dumps(str(k))}: {enc(v, level + 1)}" for k, v in o.items())
             return "{\n" + ",\n".join(items) + "\n" + pad + "}"
-        if isinstance(o, (list, tuple)) and any(isinstance(_plain(v), dict) for v in o):
+        if isinstance(o, (list, tuple)) and any(isinstance(v, dict) for v in o):
             return "[\n" + ",\n".join(inner + enc(v, level + 1) for v in o) + "\n" + pad + "]"
         return json.dumps(o, default=json_default, allow_nan=True)
 
