@@ -422,8 +422,9 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
 
 
 def fit_poses(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:
-    """Refit only the view poses with the model fixed (used for held-out views)."""
-    ps, _, _, _ = _refine_poses(model, np.asarray(poses, float), data, kind, iters=15)
+    """Refit only the view poses with the model fixed (used for held-out views): up to 15
+    Gauss-Newton steps, fewer once no view's cost falls any more."""
+    ps, _, _, _ = _refine_poses(model, np.asarray(poses, float), data, kind, iters=15, min_iters=3)
     return ps
 
 
