@@ -32,7 +32,7 @@ QUICK = "--quick" in sys.argv
 N_VIEWS = 12 if QUICK else 30
 ROUNDS = int(sys.argv[sys.argv.index("--rounds") + 1]) if "--rounds" in sys.argv else (2 if QUICK else 5)
 BOARD = Board("chessboard", 9, 6, 0.026)
-MODELS = "heikkila,poly1,poly3,opencv5"
+MODELS = os.environ.get("CAMCHAR_BENCH_MODELS", "heikkila,poly1,poly3,opencv5")
 
 #: What a user would write: read, SB detection (default flags), calibrateCamera; serial, with
 #: OpenCV's own threading.
