@@ -64,3 +64,18 @@ def test_no_board_no_region_and_clutter_is_second():
     assert len(boxes) == 1
     x0, y0, x1, y1 = boxes[0]
     assert x0 <= 320 and x1 >= 480 and y0 <= 80 and y1 >= 180 and x0 > 100
+
+
+def test_irregular_classic_grid_is_refused():
+    # the classic detector's border corners half a square off (steep views) must not pass
+    from camchar.detect.chessboard import grid_is_regular
+
+    rng = np.random.default_rng(1)
+    for img in _views(4, seed=5):
+        det = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
+        assert grid_is_regular(det.pixels, BOARD.cols, BOARD.rows)
+        bad = det.pixels.copy()
+        i = int(rng.integers(0, BOARD.rows)) * BOARD.cols + BOARD.cols - 1   # a row's last corner
+        step = bad[i] - bad[i - 1]
+        bad[i] -= 0.45 * step
+        assert not grid_is_regular(bad, BOARD.cols, BOARD.rows)

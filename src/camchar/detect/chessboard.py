@@ -5,9 +5,11 @@ region (:func:`camchar.detect.locate.chessboard_regions`: saddle points linked i
 lattice) and runs the classic ``cv2.findChessboardCorners`` (adaptive threshold, normalised
 image; then ``cv2.cornerSubPix``) and ``cv2.findChessboardCornersSB`` on the crop: 1-5 ms
 per image instead of 40-80 ms for SB on the whole frame, and small, steep boards that the
-classic detector misses in the full frame are found in the crop. When every region found
-was searched in vain the image is given up (the saddle points found no other board-like
-group); with no region, or one too large to crop, SB runs on the whole image with
+classic detector misses in the full frame are found in the crop; a classic grid whose rows
+or columns do not step on smoothly (:func:`grid_is_regular`: misplaced border corners on
+steep views) is refused. When every region found was searched in vain the image is given up
+(the saddle points found no other board-like group), unless the classic detector saw an
+irregular grid; with no region, or one too large to crop, SB runs on the whole image with
 ``CALIB_CB_NORMALIZE_IMAGE`` (and, when no region could be searched, ``CALIB_CB_EXHAUSTIVE``
 and the classic detector after it). SB's costly ``CALIB_CB_ACCURACY`` stage is left out: the
 symmetry refinement that follows (:func:`camchar.detect.refine.refine_corners_symmetric`)
@@ -50,7 +52,7 @@ from camchar.detect.refine import CORNER_REFINERS, neighbour_spacing_px
 from camchar.detect.result import Detection
 from camchar.targets import Board
 
-__all__ = ["detect_chessboard", "SB_FLAGS", "SB_QUICK_FLAGS", "CLASSIC_FLAGS"]
+__all__ = ["detect_chessboard", "grid_is_regular", "SB_FLAGS", "SB_QUICK_FLAGS", "CLASSIC_FLAGS"]
 
 SB_FLAGS = cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_NORMALIZE_IMAGE
 #: SB passes when corners are refined afterwards anyway: cheap first, exhaustive second
@@ -60,16 +62,65 @@ CLASSIC_FLAGS = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE  # n
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-3)
 
 
+#: Limits of :func:`grid_is_regular` for the classic detector's corners: neighbouring grid
+#: steps differ in length by at most this factor and turn by at most this angle. Measured on
+#: the real sets: good grids reach 1.2 / 4 deg (ordinary lenses) and 1.64 / 14 deg (a 180 deg
+#: fisheye); the classic detector's misplaced border corners (half a square inside, on steep
+#: views) give 1.8-3.7 / 18-34 deg. A grid refused here goes on to SB, so the limits are tight.
+GRID_MAX_STEP_RATIO = 1.5
+GRID_MAX_TURN_DEG = 12.0
+
+
+def grid_is_regular(pixels: np.ndarray, cols: int, rows: int, max_ratio: float = GRID_MAX_STEP_RATIO,
+                    max_turn_deg: float = GRID_MAX_TURN_DEG) -> bool:
+    """True when every row and column of the corner grid steps on smoothly.
+
+    Perspective and lens distortion change the step from one corner to the next slowly; a
+    corner put half a square off (the classic detector's border corners on steep views) makes
+    one step much shorter than the next, or turns the line.
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.arange(6.0), np.arange(4.0)), -1).reshape(-1, 2) * 20
+    >>> grid_is_regular(g, 6, 4)
+    True
+    >>> g[5] += (-9, 3)   # last corner of the first row, half a square in
+    >>> grid_is_regular(g, 6, 4)
+    False
+    """
+    g = np.asarray(pixels, float).reshape(rows, cols, 2)
+    cos_max = np.cos(np.radians(max_turn_deg))
+    for lines in (g, g.transpose(1, 0, 2)):
+        if lines.shape[1] < 3:
+            continue
+        v = np.diff(lines, axis=1)
+        n = np.linalg.norm(v, axis=-1)
+        if np.any(n <= 0):
+            return False
+        ratio = n[:, 1:] / n[:, :-1]
+        cos = np.sum(v[:, 1:] * v[:, :-1], axis=-1) / (n[:, 1:] * n[:, :-1])
+        if np.any(np.maximum(ratio, 1 / ratio) > max_ratio) or np.any(cos < cos_max):
+            return False
+    return True
+
+
 def _classic(gray, cols, rows, offset=(0, 0), whole=None):
+    """``(corners or None, irregular)``: ``irregular`` when the detector returned a grid that
+    :func:`grid_is_regular` refused (a board is there, its corners are not all right)."""
     ok, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=CLASSIC_FLAGS)
     if not (ok and corners is not None and len(corners) == cols * rows):
-        return None
+        return None, False
+    if not grid_is_regular(corners.reshape(-1, 2), cols, rows):
+        return None, True  # misplaced corners: let SB try
     c = corners.reshape(-1, 2).astype(float) + offset
     spacing = float(np.median(neighbour_spacing_px(Board("chessboard", cols, rows, 1.0), c)))
     win = int(np.clip(round(spacing / 4), 2, 11))
     full = gray if whole is None else whole
     c = cv2.cornerSubPix(full, c.astype(np.float32).reshape(-1, 1, 2), (win, win), (-1, -1), _SUBPIX_CRITERIA)
-    return c.reshape(-1, 2).astype(float)
+    c = c.reshape(-1, 2).astype(float)
+    if not grid_is_regular(c, cols, rows):
+        return None, True  # a corner pulled onto another feature
+    return c, False
 
 
 def _sb(gray, cols, rows, flags, offset=(0, 0)):
@@ -87,31 +138,34 @@ def _find(gray, cols, rows, classic, quick_first=False):
     boxes = chessboard_regions(gray, cols * rows, max_area_fraction=CROP_MAX_AREA, include_large=True) if quick_first else []
     H, W = gray.shape[:2]
     small = [b for b in boxes if (b[2] - b[0]) * (b[3] - b[1]) <= CROP_MAX_AREA * W * H]
+    irregular = False
     for x0, y0, x1, y1 in small:
         # The board's region first: the detectors are several times faster on it, and the
         # classic one (1-5 ms to find a board, tens of ms to fail on a crop) finds small, steep
         # boards there that it misses in the full frame.
         crop = np.ascontiguousarray(gray[y0:y1, x0:x1])
         off = np.array([x0, y0], float)
-        px = _classic(crop, cols, rows, off, gray) if classic else None
+        px, bad = _classic(crop, cols, rows, off, gray) if classic else (None, False)
+        irregular |= bad
         if px is not None:
             return px, _HOW["classic"] + " (board region)"
         px = _sb(crop, cols, rows, 0, off)
         if px is not None:
             return px, _HOW["sb"] + " (board region)"
-    if small and len(small) == len(boxes):
+    if small and len(small) == len(boxes) and not irregular:
         # Every linked group of corners was searched and none is the board (too steep or
         # small for the detectors): the full frame holds nothing else that looks like one.
         return None, ""
     # The full frame: no region, or one too large to crop. SB's exhaustive pass and the
     # classic search (0.3 s and up to 1 s when they fail) only when no region was searched.
-    for flags in ((SB_QUICK_FLAGS[:1] if small else SB_QUICK_FLAGS) if quick_first else (SB_FLAGS,)):
+    for flags in ((SB_QUICK_FLAGS[:1] if small and not irregular else SB_QUICK_FLAGS) if quick_first
+                  else (SB_FLAGS,)):
         px = _sb(gray, cols, rows, flags)
         if px is not None:
             return px, _HOW["sb"]
     if not classic or small:
         return None, ""
-    px = _classic(gray, cols, rows)
+    px, _ = _classic(gray, cols, rows)
     if px is not None:
         return px, _HOW["classic"]
     return None, ""
