@@ -8,6 +8,12 @@ alternating rounds; the medians are compared (a shared machine's timings vary by
 Then the library pipeline is timed stage by stage, to show where camchar's time goes.
 Rendering the images is not timed.
 
+What bounds camchar's time (2 cores): the interpreter with typer, rich and NumPy (0.15-0.2 s,
+as the script's NumPy and OpenCV), then SciPy's optimize package for the fits (0.4 s of
+imports, loaded while worker processes search the images: about 0.45 s of detection work),
+Heikkilä's fit and the outlier screening (0.13 s, the other fits wait for it), the other
+fits and the exports in worker processes, and calibration.json.
+
     .venv/bin/python benchmarks/bench_calib_e2e.py [--quick] [--rounds N] [--keep DIR]
 """
 
