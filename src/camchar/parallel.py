@@ -21,6 +21,8 @@ import multiprocessing
 import os
 import threading
 import warnings
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Sequence
 
 import cv2
@@ -53,19 +55,25 @@ def _init(nice: int) -> None:
             pass
 
 
-def fork_pool(workers: int, nice: int = 0):
-    """A :class:`multiprocessing.pool.Pool` of forked workers (one OpenCV thread each), or
-    ``None`` when :func:`can_fork` says no. Call inside :func:`one_opencv_thread`.
+def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
+    """A :class:`~concurrent.futures.ProcessPoolExecutor` of forked workers (one OpenCV thread
+    each), started, or ``None`` when :func:`can_fork` says no. Call inside
+    :func:`one_opencv_thread`. A worker that dies (a crash in a native library) breaks the
+    pool: its ``map`` raises :class:`~concurrent.futures.process.BrokenProcessPool` instead of
+    waiting forever.
 
     ``nice`` lowers the workers' scheduling priority: the parent's own work, when it is on
     the critical path (``camchar calibrate`` loading SciPy while images are searched), then
     gets a core to itself instead of a third of two."""
     if not can_fork():
         return None
+    ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_init,
+                             initargs=(nice,))
     with warnings.catch_warnings():
         # Python counts native threads too (OpenBLAS's, which it stops itself before a fork)
         warnings.filterwarnings("ignore", message=r"This process .* is multi-threaded", category=DeprecationWarning)
-        return multiprocessing.get_context("fork").Pool(workers, initializer=_init, initargs=(nice,))
+        ex.submit(int).result()  # with fork, the first task starts every worker, before any thread
+    return ex
 
 
 _TASK: tuple[Callable, Sequence] | None = None
@@ -94,11 +102,12 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
         _TASK = (fn, items)
         pool = fork_pool(min(workers, len(items)))
         try:
-            pending = pool.map_async(_run, range(len(items)), chunksize=1)
+            pending = [pool.submit(_run, i) for i in range(len(items))]
             if meanwhile is not None:
                 meanwhile()
-            return pending.get()
+            return [f.result() for f in pending]
+        except BrokenProcessPool:
+            return None  # a worker died: the caller does the work itself
         finally:
-            pool.terminate()
-            pool.join()
+            pool.shutdown(wait=True, cancel_futures=True)
             _TASK = None

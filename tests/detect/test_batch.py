@@ -123,6 +123,42 @@ def test_process_workers_equal_threads(tmp_path, small_views):
     assert r.stdout.split() == [str(len(small_views)), "1"]
 
 
+_CRASH_SCRIPT = """
+import os, sys, signal
+import camchar.detect.batch as B
+from camchar.parallel import fork_map
+from camchar.targets import Board
+parent = os.getpid()
+real = B.detect_one
+def crashing(source, *a, **k):
+    if os.getpid() != parent and source.endswith("v2.png"):
+        os.kill(os.getpid(), signal.SIGSEGV)   # a native crash in a worker
+    return real(source, *a, **k)
+B.detect_one = crashing
+dets = B.detect_images([sys.argv[1]], Board("chessboard", 6, 4, 0.03), workers=2, executor="process")
+print(sum(v.status == "found" for v in dets.views), len(dets.views))
+def f(x):
+    if os.getpid() != parent and x == 3:
+        os._exit(3)
+    return x
+print(fork_map(f, [1, 2, 3, 4]))
+"""
+
+
+def test_a_dying_worker_does_not_hang_or_lose_images(tmp_path, small_views):
+    import subprocess
+    import sys
+
+    for i, img in enumerate(small_views):
+        cv2.imwrite(str(tmp_path / f"v{i}.png"), img)
+    r = subprocess.run([sys.executable, "-c", _CRASH_SCRIPT, str(tmp_path)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    lines = r.stdout.splitlines()
+    assert lines[0].split() == [str(len(small_views))] * 2  # every image found despite the crash
+    assert lines[1] == "None"  # fork_map gave up: the caller does the work itself
+
+
 def test_no_fork_beside_other_threads():
     import threading
 

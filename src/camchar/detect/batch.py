@@ -37,6 +37,7 @@ import os
 import re
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
@@ -268,23 +269,35 @@ def detect_images(
     # its thread.
     one_thread = one_opencv_thread() if use_pool else contextlib.nullcontext()
     one_thread.__enter__()
-    procs = (fork_pool(workers, nice=5 if on_submitted else 0) if use_pool and executor == "process" and files
-             else None)
-    pool = ThreadPoolExecutor(max_workers=workers) if use_pool and (procs is None or video) else None
+    try:
+        procs = (fork_pool(workers, nice=5 if on_submitted else 0) if use_pool and executor == "process" and files
+                 else None)
+        pool = ThreadPoolExecutor(max_workers=workers) if use_pool and (procs is None or video) else None
+    except BaseException:
+        one_thread.__exit__(None, None, None)
+        raise
 
     def finished():
         # video frames: read once, in order, detected here or in the thread pool
         if procs is not None:
-            it = procs.imap(_process_task, [(sources[k], board, None, options) for k in files], chunksize=1)
+            it = procs.map(_process_task, [(sources[k], board, None, options) for k in files])
         elif pool is not None:
             it = pool.map(lambda k: detect_one(sources[k], board, options=options), files)
         else:
             it = (detect_one(sources[k], board, options=options) for k in files)
         if on_submitted is not None:
             on_submitted()
-        for k, det in zip(files, it):
-            views[k] = det
-            yield det
+        done = 0
+        try:
+            for k, det in zip(files, it):
+                views[k] = det
+                done += 1
+                yield det
+        except BrokenProcessPool:
+            # a worker process died (a crash in a native library): the rest here, one by one
+            for k in files[done:]:
+                views[k] = detect_one(sources[k], board, options=options)
+                yield views[k]
         for vpath, items in video.items():
             frames = {f: k for k, f in items}
             futs = []
@@ -307,11 +320,9 @@ def detect_images(
         for _ in (progress(it) if progress else it):
             pass
     finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
-        if procs is not None:
-            procs.terminate()
-            procs.join()
+        for p in (pool, procs):
+            if p is not None:
+                p.shutdown(cancel_futures=True)
         one_thread.__exit__(None, None, None)
     out = [v for v in views if v is not None]
     size = _mark_sizes(out, image_size)
