@@ -209,6 +209,27 @@ def _view_sums(view, n_views, x):
     return out
 
 
+def _view_gram(view, n_views, M):
+    """Per view, ``sum M_n^T M_n`` over its points: ``(V, k, k)`` from ``M`` ``(N, 2, k)``.
+
+    With ``M = [d_pose | d_camera | r]`` one call gives every block the normal equations need
+    (pose-pose, pose-camera, camera-camera, both gradients and the cost). Views whose points
+    are contiguous (the usual order) take one small matrix product each, three times faster
+    than a batched per-point product and a segmented sum."""
+    k = M.shape[2]
+    M2 = M.reshape(-1, k)
+    out = np.zeros((n_views, k, k))
+    if view.size and np.all(np.diff(view) >= 0):
+        edges = 2 * np.searchsorted(view, np.arange(n_views + 1))
+        for v in range(n_views):
+            blk = M2[edges[v]:edges[v + 1]]
+            if blk.size:
+                out[v] = blk.T @ blk
+        return out
+    np.add.at(out, view, np.swapaxes(M, 1, 2) @ M)
+    return out
+
+
 def _solve6(A, b):
     """Batched solve of the 6x6 pose blocks, regularised so a view without information (all its
     points behind the camera in a trial step) gives a zero step instead of an error."""
@@ -239,8 +260,8 @@ def _refine_poses(model, poses, data, kind, iters=4, min_iters=None, rtol=1e-9):
     for it in range(iters):
         if it >= min_iters and not np.any(improved > rtol * np.maximum(cost, 1e-300)):
             break
-        A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
-        g = _view_sums(data.view, V, (np.swapaxes(d_pose, 1, 2) @ r[:, :, None])[:, :, 0])
+        N = _view_gram(data.view, V, np.concatenate([d_pose, r[:, :, None]], axis=2))
+        A, g = N[:, :6, :6], N[:, :6, 6]
         Ad = A + lam[:, None, None] * np.eye(6) * np.maximum(np.diagonal(A, axis1=1, axis2=2), 1e-30)[:, :, None]
         step = _solve6(Ad, g[..., None])[..., 0]
         trial = poses - step
@@ -248,12 +269,15 @@ def _refine_poses(model, poses, data, kind, iters=4, min_iters=None, rtol=1e-9):
         c2 = _view_sums(data.view, V, np.sum(np.where(np.isfinite(r2), r2, 1e3) ** 2, axis=1))
         better = c2 <= cost
         improved = np.where(better, cost - c2, 0.0)
-        poses = np.where(better[:, None], trial, poses)
         lam = np.where(better, lam * 0.1, lam * 10)
-        pm = better[data.view]
-        r = np.where(pm[:, None], r2, r)
-        d_par = np.where(pm[:, None, None], dp2, d_par)
-        d_pose = np.where(pm[:, None, None], dq2, d_pose)
+        if better.all():  # the usual case: no per-point selection (three array copies) needed
+            poses, r, d_par, d_pose = trial, r2, dp2, dq2
+        else:
+            poses = np.where(better[:, None], trial, poses)
+            pm = better[data.view]
+            r = np.where(pm[:, None], r2, r)
+            d_par = np.where(pm[:, None, None], dp2, d_par)
+            d_pose = np.where(pm[:, None, None], dq2, d_pose)
         cost = np.where(better, c2, cost)
     return poses, r, d_par, d_pose
 
@@ -307,9 +331,8 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         if c < state["cost"]:
             state["poses"], state["cost"] = ps, c
         d_c = d_par[:, :, free]
-        A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
-        B = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_c)
-        X = _solve6(A, B)
+        N = _view_gram(data.view, V, np.concatenate([d_pose, d_c], axis=2))
+        X = _solve6(N[:, :6, :6], N[:, :6, 6:])
         J = (d_c - d_pose @ X[data.view]).reshape(-1, nf)
         rr = np.where(np.isfinite(r), r, 1e3).reshape(-1)
         J = np.where(np.isfinite(J), J, 0.0)
@@ -391,12 +414,11 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
     V = data.n_views
     r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
     d_c = d_par[:, :, free]
-    A = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_pose)
-    B = _view_sums(data.view, V, np.swapaxes(d_pose, 1, 2) @ d_c)
-    C = _view_sums(data.view, V, np.swapaxes(d_c, 1, 2) @ d_c)
-    a = _view_sums(data.view, V, (np.swapaxes(d_pose, 1, 2) @ r[:, :, None])[:, :, 0])
-    c = _view_sums(data.view, V, (np.swapaxes(d_c, 1, 2) @ r[:, :, None])[:, :, 0])
-    cost_v = _view_sums(data.view, V, np.sum(r * r, axis=1)) / 2
+    nf = d_c.shape[2]
+    N = _view_gram(data.view, V, np.concatenate([d_pose, d_c, r[:, :, None]], axis=2))
+    A, B, C = N[:, :6, :6], N[:, :6, 6:6 + nf], N[:, 6:6 + nf, 6:6 + nf]
+    a, c = N[:, :6, -1], N[:, 6:6 + nf, -1]
+    cost_v = N[:, -1, -1] / 2
     X = _solve6(A, np.concatenate([B, a[:, :, None]], axis=2))  # A^-1 [B a]
     S = C - np.swapaxes(B, 1, 2) @ X[:, :, :-1]
     g = c - (np.swapaxes(B, 1, 2) @ X[:, :, -1:])[:, :, 0]

@@ -109,11 +109,15 @@ def transform_jacobian(poses: np.ndarray, view: np.ndarray, points: np.ndarray):
     ``d(R X)/d r = -R [X]x J_r(r)`` (Gallego and Yezzi 2015).
     """
     R = rotation_matrix(poses[:, :3])
-    G = R @ _right_jacobian(poses[:, :3])  # R [X]x Jr = [R X]x R Jr
+    G = (R @ _right_jacobian(poses[:, :3]))[view]  # R [X]x Jr = [R X]x R Jr
     rx = (R[view] @ points[:, :, None])[:, :, 0]
     pc = rx + poses[view, 3:]
     d = np.empty((points.shape[0], 3, 6))
-    d[:, :, :3] = -(skew(rx) @ G[view])
+    # -[rx]x G row by row (cross products written out: no per-point 3x3 matrices)
+    x, y, z = rx[:, 0, None], rx[:, 1, None], rx[:, 2, None]
+    d[:, 0, :3] = z * G[:, 1] - y * G[:, 2]
+    d[:, 1, :3] = x * G[:, 2] - z * G[:, 0]
+    d[:, 2, :3] = y * G[:, 0] - x * G[:, 1]
     d[:, :, 3:] = np.eye(3)
     return pc, d
 

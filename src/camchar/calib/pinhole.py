@@ -32,7 +32,8 @@ __all__ = ["PinholeBrown", "OpenCVRational", "OpenCVIntrinsics", "distort_normal
 _INTR = ("fx", "fy", "cx", "cy")
 
 
-def distort_normalised(xy: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool | None = None
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Apply Brown / OpenCV-rational distortion to normalised coordinates.
 
     Parameters
@@ -41,6 +42,9 @@ def distort_normalised(xy: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.nd
         Undistorted normalised coordinates ``(X/Z, Y/Z)``.
     k : (8,) ndarray
         ``k1, k2, p1, p2, k3, k4, k5, k6`` (OpenCV order; zeros for an unused term).
+    rational : bool, optional
+        Whether to compute the derivatives by ``k4, k5, k6`` (default: when any is non-zero);
+        ``False`` leaves those columns of ``d_k`` zero (a model without the denominator).
 
     Returns
     -------
@@ -52,33 +56,42 @@ def distort_normalised(xy: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.nd
         Jacobian of ``xyd`` with respect to ``k``.
     """
     k1, k2, p1, p2, k3, k4, k5, k6 = k
+    rational = bool(k4 or k5 or k6) if rational is None else (rational or bool(k4 or k5 or k6))
     x, y = xy[:, 0], xy[:, 1]
     r2 = x * x + y * y
     r4 = r2 * r2
     r6 = r4 * r2
     num = 1 + k1 * r2 + k2 * r4 + k3 * r6
-    den = 1 + k4 * r2 + k5 * r4 + k6 * r6
-    rad = num / den
-    drad = ((k1 + 2 * k2 * r2 + 3 * k3 * r4) * den - num * (k4 + 2 * k5 * r2 + 3 * k6 * r4)) / den**2
-    xd = x * rad + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
-    yd = y * rad + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+    dnum = k1 + 2 * k2 * r2 + 3 * k3 * r4
+    if rational:
+        den = 1 + k4 * r2 + k5 * r4 + k6 * r6
+        rad = num / den
+        drad = (dnum * den - num * (k4 + 2 * k5 * r2 + 3 * k6 * r4)) / den**2
+    else:
+        rad, drad = num, dnum
+    xy2 = 2 * x * y
+    xd = x * rad + p1 * xy2 + p2 * (r2 + 2 * x * x)
+    yd = y * rad + p1 * (r2 + 2 * y * y) + p2 * xy2
     n = x.shape[0]
     d_xy = np.empty((n, 2, 2))
     d_xy[:, 0, 0] = rad + 2 * x * x * drad + 2 * p1 * y + 6 * p2 * x
-    d_xy[:, 0, 1] = 2 * x * y * drad + 2 * p1 * x + 2 * p2 * y
-    d_xy[:, 1, 0] = 2 * x * y * drad + 2 * p1 * x + 2 * p2 * y
+    d_xy[:, 0, 1] = xy2 * drad + 2 * p1 * x + 2 * p2 * y
+    d_xy[:, 1, 0] = d_xy[:, 0, 1]
     d_xy[:, 1, 1] = rad + 2 * y * y * drad + 6 * p1 * y + 2 * p2 * x
     d_k = np.zeros((n, 2, 8))
+    xo, yo = (x / den, y / den) if rational else (x, y)
     for col, rp in ((0, r2), (1, r4), (4, r6)):
-        d_k[:, 0, col] = x * rp / den
-        d_k[:, 1, col] = y * rp / den
-    for col, rp in ((5, r2), (6, r4), (7, r6)):
-        d_k[:, 0, col] = -x * num * rp / den**2
-        d_k[:, 1, col] = -y * num * rp / den**2
-    d_k[:, 0, 2] = 2 * x * y
+        d_k[:, 0, col] = xo * rp
+        d_k[:, 1, col] = yo * rp
+    if rational:
+        q = num / den**2
+        for col, rp in ((5, r2), (6, r4), (7, r6)):
+            d_k[:, 0, col] = -x * q * rp
+            d_k[:, 1, col] = -y * q * rp
+    d_k[:, 0, 2] = xy2
     d_k[:, 1, 2] = r2 + 2 * y * y
     d_k[:, 0, 3] = r2 + 2 * x * x
-    d_k[:, 1, 3] = 2 * x * y
+    d_k[:, 1, 3] = xy2
     return np.stack([xd, yd], axis=-1), d_xy, d_k
 
 
@@ -102,6 +115,7 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
     """Shared code of the Brown-distortion pinhole models; ``_dist_index`` maps to k[8]."""
 
     _dist_index: tuple[int, ...] = ()
+    _rational = False  # has the k4..k6 denominator (their derivatives are needed)
 
     def __init__(self, image_size, fx, fy, cx, cy, meta=None, **dist):
         names = self.param_names[4:]
@@ -130,17 +144,17 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
         p = self._p
         X, Y, Z = pts.T
         with np.errstate(divide="ignore", invalid="ignore"):
-            xy = pts[:, :2] / Z[:, None]
-            xyd, dxy, dk = distort_normalised(xy, self._k8(p))
+            iz = 1 / Z
+            xy = pts[:, :2] * iz[:, None]
+            xyd, dxy, dk = distort_normalised(xy, self._k8(p), rational=self._rational)
             f = p[:2]
             px = xyd * f + p[2:4]
             n = pts.shape[0]
-            dxy_dP = np.zeros((n, 2, 3))
-            dxy_dP[:, 0, 0] = 1 / Z
-            dxy_dP[:, 1, 1] = 1 / Z
-            dxy_dP[:, 0, 2] = -X / Z**2
-            dxy_dP[:, 1, 2] = -Y / Z**2
-        d_pts = f[None, :, None] * (dxy @ dxy_dP)
+            # d xy / d P = [[1/Z, 0, -x/Z], [0, 1/Z, -y/Z]], chained with d xyd / d xy and f
+            fd = f[None, :, None] * dxy * iz[:, None, None]
+            d_pts = np.empty((n, 2, 3))
+            d_pts[:, :, :2] = fd
+            d_pts[:, :, 2] = -(fd[:, :, 0] * xy[:, 0, None] + fd[:, :, 1] * xy[:, 1, None])
         d_par = np.zeros((n, 2, p.size))
         d_par[:, 0, 0] = xyd[:, 0]
         d_par[:, 1, 1] = xyd[:, 1]
@@ -194,3 +208,4 @@ class OpenCVRational(_BrownFamily):
     name = "opencv-rational"
     param_names = _INTR + ("k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6")
     _dist_index = (0, 1, 2, 3, 4, 5, 6, 7)
+    _rational = True
