@@ -76,6 +76,18 @@ def test_cli_on_csv_writes_calibration_and_model_files(tmp_path, data):
     assert r3.exit_code == 0, r3.output
 
 
+def test_an_existing_model_file_stops_the_run_before_anything_is_written(tmp_path, data):
+    # the models' files are written where each model is fitted, so every target is checked first
+    src = _csv(tmp_path / "pts.csv", data)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "poly3.imagecal.txt").write_text("mine\n")
+    r = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila,poly3", "--no-cv"])
+    assert r.exit_code == 2 and "poly3.imagecal.txt" in r.output and "--force" in r.output
+    assert sorted(p.name for p in out.iterdir()) == ["poly3.imagecal.txt"]
+    assert (out / "poly3.imagecal.txt").read_text() == "mine\n"
+
+
 def test_cli_on_detections_json_reports_rejected_view(tmp_path, data):
     src = _detections(tmp_path / "det.json", data)
     out = tmp_path / "o"

@@ -224,7 +224,8 @@ def _screen_fit(name, heik: Fitted, opts, previous: Fitted | None = None) -> Fit
 def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
               cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
               on_model: Callable[[str], None] | None = None, workers: int = 1,
-              meanwhile: Callable[[], None] | None = None) -> CalibrationResult:
+              meanwhile: Callable[[], None] | None = None,
+              on_fit: Callable[[FitResult], None] | None = None) -> CalibrationResult:
     """Fit every model in ``models`` to ``data`` and compare them.
 
     Parameters
@@ -241,7 +242,13 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
         Worker processes for the fits after Heikkilä's (forked where that is safe, see
         :mod:`camchar.parallel`; 1: in this process).
     meanwhile : callable, optional
-        Run in this process while worker processes fit (not called when the fits run here).
+        Run once in this process: while worker processes fit, or before the fits when they
+        run here.
+    on_fit : callable, optional
+        Called with each model's :class:`FitResult` where it was fitted (in its worker
+        process when ``workers > 1``: what it changes in the FitResult comes back with it),
+        e.g. to write the model's files (``camchar calibrate`` exports each model in its
+        worker, see :func:`camchar.calib.export.export_fit`).
 
     Returns
     -------
@@ -316,15 +323,26 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
                 fitted = scr  # the screening fit is this model's fit on the screened data
             else:
                 fitted = _fitter(name)(heik.data, (heik.model, heik.poses), opts)
-            return finish_fit(name, fitted, t1, opts, outliers, cross_validate), None
+            fr = finish_fit(name, fitted, t1, opts, outliers, cross_validate)
         except (InputError, ImportError) as e:
             return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"
+        if on_fit is not None:
+            on_fit(fr)
+        return fr, None
 
     for name in models:
         if on_model:
             on_model(name)
     # the models are independent from here on: forked workers fit them side by side
-    done = fork_map(one, models, workers, meanwhile) if workers > 1 else None
+    ran = []
+
+    def meanwhile_once():
+        if meanwhile is not None and not ran:
+            ran.append(True)
+            meanwhile()
+
+    done = fork_map(one, models, workers, meanwhile_once) if workers > 1 else None
+    meanwhile_once()  # the fits run here: before them
     for name, (fr, warning) in zip(models, done or [one(n) for n in models]):
         if fr is None:
             res.warnings.append(warning)

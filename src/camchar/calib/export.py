@@ -58,7 +58,7 @@ from camchar.calib.polyangle import PolyAngle
 from camchar.io.atomic import check_writable
 from camchar.parallel import fork_map
 
-__all__ = ["export_models", "EXPORT_FORMATS", "POLY1_KEY", "approximation_lines"]
+__all__ = ["export_models", "export_fit", "export_targets", "EXPORT_FORMATS", "POLY1_KEY", "approximation_lines"]
 
 #: Formats written per model, in this order (``json`` is left out: calibration.json has the models).
 EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
@@ -71,23 +71,91 @@ IMAGECAL_STEP_PX = 8.0
 POLY1_KEY = "imagecal_poly1"
 
 
-def _plan(result, formats):
-    """``[(model name, key, format, file name, write options)]`` for every file to write."""
+def _plan(name, model, formats):
+    """``[(key, format, file name, write options)]`` for every file of one model."""
     from camchar.calib.formats import FORMATS_FOR_MODEL, output_name
 
     plan = []
-    for name, fr in result.fits.items():
-        can = FORMATS_FOR_MODEL(fr.model)
-        for fmt in formats:
-            if fmt not in can:
-                continue
-            if fmt == "imagecal" and not isinstance(fr.model, PolyAngle):
-                kw = {"step_px": IMAGECAL_STEP_PX}
-                plan.append((name, "imagecal", fmt, output_name(name, fmt), {"order": 3, **kw}))
-                plan.append((name, POLY1_KEY, fmt, f"{name}.poly1.imagecal.txt", {"order": 1, **kw}))
-            else:
-                plan.append((name, fmt, fmt, output_name(name, fmt), {}))
+    can = FORMATS_FOR_MODEL(model)
+    for fmt in formats:
+        if fmt not in can:
+            continue
+        if fmt == "imagecal" and not isinstance(model, PolyAngle):
+            kw = {"step_px": IMAGECAL_STEP_PX}
+            plan.append(("imagecal", fmt, output_name(name, fmt), {"order": 3, **kw}))
+            plan.append((POLY1_KEY, fmt, f"{name}.poly1.imagecal.txt", {"order": 1, **kw}))
+        else:
+            plan.append((fmt, fmt, output_name(name, fmt), {}))
     return plan
+
+
+def _formats(formats) -> tuple[str, ...]:
+    formats = tuple(EXPORT_FORMATS if formats is None else formats)
+    unknown = [f for f in formats if f not in EXPORT_FORMATS]
+    if unknown:
+        from camchar.errors import InputError
+
+        raise InputError(f"unknown export format(s) {', '.join(unknown)}; known: {', '.join(EXPORT_FORMATS)}")
+    return formats
+
+
+def export_targets(names, formats=None) -> list[str]:
+    """Every file name the export of models ``names`` may write, before they are fitted.
+
+    For checking an output folder before a calibration starts (what a model can be written in
+    is known only once it is fitted, so this lists each format, and the first-order imagecal,
+    for every name).
+
+    Examples
+    --------
+    >>> export_targets(["poly3"])
+    ['poly3.imagecal.txt', 'poly3.poly1.imagecal.txt', 'poly3.opencv.yaml', 'poly3.cameramodel', 'poly3.ros.yaml']
+    """
+    from camchar.calib.formats import output_name
+
+    out = []
+    for name in names:
+        for fmt in _formats(formats):
+            out.append(output_name(name, fmt))
+            if fmt == "imagecal":
+                out.append(f"{name}.poly1.imagecal.txt")
+    return out
+
+
+def export_fit(fit, out_dir, formats=None) -> tuple[dict[str, str], list[str]]:
+    """Write one fitted model in every format of ``formats`` that can express it, overwriting.
+
+    The caller has checked the targets (:func:`export_targets` or :func:`export_models`).
+    Sets ``fit.files`` (format key -> file name) and, for a central non-polynomial model,
+    ``fit.imagecal_approximation``; so it can run where the fit was made (a worker process)
+    and the :class:`~camchar.calib.result.FitResult` carries the outcome back.
+
+    Returns
+    -------
+    written : dict
+        Format key -> file name of each file written.
+    errors : list of str
+        One message per file that could not be written (the others are written).
+    """
+    from camchar.calib.formats import write_model
+
+    out = Path(out_dir)
+    written, errors, approx = {}, [], []
+    for key, fmt, fn, kw in _plan(fit.name, fit.model, _formats(formats)):
+        try:
+            info = write_model(out / fn, fit.model, fmt, force=True, **kw)
+        except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
+            errors.append(f"{fit.name}: {fn} not written ({e})")
+            continue
+        fit.files[key] = written[key] = fn
+        for a in info.get("approximation") or []:
+            if a and a.get("n_samples"):
+                approx.append({"order": int(a["order"]), "file": fn, "n_samples": int(a["n_samples"]),
+                               "max_px": float(a["max_px"]), "rms_px": float(a["rms_px"]),
+                               "max_mrad": float(a["max_mrad"]), "rms_mrad": float(a["rms_mrad"])})
+    if approx:
+        fit.imagecal_approximation = approx
+    return written, errors
 
 
 def export_models(result, out_dir, force: bool = False, formats=None, workers: int = 1) -> dict[str, dict[str, str]]:
@@ -123,53 +191,28 @@ def export_models(result, out_dir, force: bool = False, formats=None, workers: i
     --------
     See the module docstring.
     """
-    from camchar.calib.formats import write_model
-
     out = Path(out_dir)
-    formats = tuple(EXPORT_FORMATS if formats is None else formats)
-    unknown = [f for f in formats if f not in EXPORT_FORMATS]
-    if unknown:
-        from camchar.errors import InputError
-
-        raise InputError(f"unknown export format(s) {', '.join(unknown)}; known: {', '.join(EXPORT_FORMATS)}")
-    plan = _plan(result, formats)
-    for _, _, _, fn, _ in plan:
-        check_writable(out / fn, force)
+    formats = _formats(formats)
+    for name, fr in result.fits.items():
+        for _, _, fn, _ in _plan(name, fr.model, formats):
+            check_writable(out / fn, force)
     out.mkdir(parents=True, exist_ok=True)
 
-    def write_all(name):
-        done = []
-        for n, key, fmt, fn, kw in plan:
-            if n != name:
-                continue
-            try:
-                done.append((key, fn, write_model(out / fn, result.fits[name].model, fmt, force=True, **kw), None))
-            except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
-                done.append((key, fn, None, f"{name}: {fn} not written ({e})"))
-        return done
+    def one(name):
+        fr = result.fits[name]
+        return (*export_fit(fr, out, formats), fr.imagecal_approximation)
 
     names = list(result.fits)
     # the models' files are independent: forked workers write them side by side
-    per_model = fork_map(write_all, names, workers) if workers > 1 else None
-    written: dict[str, dict[str, str]] = {name: {} for name in result.fits}
-    approx: dict[str, list] = {}
-    for name, done in zip(names, per_model or [write_all(n) for n in names]):
+    per_model = fork_map(one, names, workers) if workers > 1 else None
+    written = {}
+    for name, (files, errors, approx) in zip(names, per_model or [one(n) for n in names]):
         fr = result.fits[name]
-        for key, fn, info, error in done:
-            if error:
-                result.warnings.append(error)
-                continue
-            fr.files[key] = fn
-            written[name][key] = fn
-            for a in info.get("approximation") or []:
-                if a and a.get("n_samples"):
-                    approx.setdefault(name, []).append({
-                        "order": int(a["order"]), "file": fn, "n_samples": int(a["n_samples"]),
-                        "max_px": float(a["max_px"]), "rms_px": float(a["rms_px"]),
-                        "max_mrad": float(a["max_mrad"]), "rms_mrad": float(a["rms_mrad"])})
-    for name, fr in result.fits.items():
-        if name in approx:
-            fr.imagecal_approximation = approx[name]
+        fr.files.update(files)
+        if approx:
+            fr.imagecal_approximation = approx
+        result.warnings.extend(errors)
+        written[name] = files
     return written
 
 

@@ -106,20 +106,14 @@ def _load(inputs, board, image_size, workers):
 
 
 def _import_fitting() -> None:
-    """Load what the fits need (about 0.6 s of imports) while detection runs elsewhere."""
+    """Load what the fits and the exports need (about 0.35 s of imports) while detection runs
+    elsewhere: the fit workers forked later inherit it all."""
     try:
         import camchar.calib.calibrate  # noqa: F401
         import camchar.calib.export  # noqa: F401
         import camchar.calib.formats  # noqa: F401
-    except Exception:  # noqa: BLE001 - the main thread's own import reports it
-        pass
-
-
-def _import_mrcal() -> None:
-    """mrcal writes the .cameramodel files: loaded while worker processes fit (0.14 s)."""
-    try:
-        import mrcal  # noqa: F401
-    except Exception:  # noqa: BLE001 - the export reports it
+        import mrcal  # noqa: F401 - writes the .cameramodel files
+    except Exception:  # noqa: BLE001 - the main thread's own import (or the export) reports it
         pass
 
 
@@ -153,19 +147,30 @@ def register(app: typer.Typer) -> None:
         names = parse_models(models, order)
         board = _board(pattern, cols, rows, spacing, dot_diameter, marker_size, dictionary)
         cal_path, det_path = out / "calibration.json", out / "detections.json"
-        check_writable(cal_path, force)
-        check_writable(det_path, force)
+        from camchar.calib.export import export_targets
+
+        # every file this run may write is checked before any is written
+        for path in [cal_path, det_path] + [out / fn for fn in export_targets(names)]:
+            check_writable(path, force)
         data, rejected, dets = _load(inputs, board, _parse_size(image_size), workers)
         from camchar.calib.calibrate import calibrate
-        from camchar.calib.export import export_models
+        from camchar.calib.export import export_fit
         from camchar.detect import save_detections
+
+        # Called only once the data have passed calibrate's checks (bad input writes nothing)
+        def export(fr):  # in the worker that made the fit, while the other models are fitted
+            out.mkdir(parents=True, exist_ok=True)
+            fr.warnings.extend(export_fit(fr, out)[1])
+
+        def save_dets():
+            if dets is not None:
+                out.mkdir(parents=True, exist_ok=True)
+                save_detections(det_path, dets, force=True)
 
         res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
                         n_views_total=(len(dets.views) if dets is not None else None), workers=workers,
-                        meanwhile=_import_mrcal)
-        files = export_models(res, out, force=force, workers=workers)  # checks every target before writing any
-        if dets is not None:
-            save_detections(det_path, dets, force=True)
+                        on_fit=export, meanwhile=save_dets)
+        files = {n: dict(fr.files) for n, fr in res.fits.items()}
         res.save(cal_path, force=True)
         partial = bool(res.data_summary["rejected"]) or len(res.fits) < len(names)
         if json_out:
@@ -180,6 +185,8 @@ def register(app: typer.Typer) -> None:
 
 
 def _print_summary(res, out: Path) -> None:
+    if state.quiet:
+        return  # everything below is informational
     from rich.table import Table
 
     d = res.data_summary
@@ -197,8 +204,7 @@ def _print_summary(res, out: Path) -> None:
         t.add_row(r["model"], fmt(r["rms_per_point_px"]), fmt(r["rms_per_coordinate_px"]), fmt(r["cv_rms_px"]),
                   fmt(r["fx"], 1), fmt(r["fy"], 1), fmt(r["cx"], 1), fmt(r["cy"], 1),
                   f"{fov['horizontal']:.1f}/{fov['vertical']:.1f}/{fov['diagonal']:.1f}")
-    if not state.quiet:
-        console.print(t)
+    console.print(t)
     from camchar.calib.export import approximation_lines
 
     for line in approximation_lines(res):
