@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 MRCAL_VERSION := 2.5.2.post1
 
-.PHONY: setup demo test test-fast bench clean
+.PHONY: setup demo test test-fast bench clean bytecode
 
 $(STAMP): pyproject.toml Makefile
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -16,16 +16,22 @@ $(STAMP): pyproject.toml Makefile
 
 setup: $(STAMP)
 
-demo: $(STAMP)
+# The sources' bytecode, as a non-editable install would have it: an editable install has none,
+# and where PYTHONDONTWRITEBYTECODE is set every command would compile camchar again (about
+# 0.05 s a run). Only stale files are compiled again; Python ignores a .pyc older than its source.
+bytecode: $(STAMP)
+	@$(PY) -m compileall -q src >/dev/null
+
+demo: bytecode
 	$(VENV)/bin/camchar demo --out demo-output --force
 
-test: $(STAMP)
+test: bytecode
 	$(PY) -m pytest -n 2 tests
 
-test-fast: $(STAMP)
+test-fast: bytecode
 	$(PY) -m pytest -n 2 -m "not slow" tests
 
-bench: $(STAMP)
+bench: bytecode
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:

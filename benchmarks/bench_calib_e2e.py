@@ -8,17 +8,18 @@ alternating rounds; the medians are compared (a shared machine's timings vary by
 Then the library pipeline is timed stage by stage, to show where camchar's time goes.
 Rendering the images is not timed.
 
-What bounds camchar's time (2 cores): the interpreter with typer, rich and NumPy (0.15-0.2 s,
-as the script's NumPy and OpenCV), then SciPy's optimize package for the fits (0.4 s of
+What bounds camchar's time (2 cores): the interpreter with typer, rich and NumPy (0.12-0.17 s,
+as the script's NumPy and OpenCV), then SciPy's optimize package for the fits (0.35 s of
 imports, loaded while worker processes search the images: about 0.45 s of detection work),
-Heikkilä's fit and the outlier screening (0.13 s, the other fits wait for it), the other
-fits and the exports in worker processes, and calibration.json.
+Heikkilä's fit and the outlier screening (0.1 s, the other fits wait for it), the other fits,
+each followed by its model's files, in worker processes, and calibration.json (0.04 s).
 
     .venv/bin/python benchmarks/bench_calib_e2e.py [--quick] [--rounds N] [--keep DIR]
 """
 
 from __future__ import annotations
 
+import compileall
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI (before NumPy loads)
@@ -83,7 +84,7 @@ def camchar_cmd(folder: Path, out: Path, extra=()):
 def library_stages(paths, out: Path):
     """The CLI's pipeline as library calls (two worker processes, as the CLI), timed per stage."""
     from camchar.calib.calibrate import calibrate
-    from camchar.calib.export import export_models
+    from camchar.calib.export import export_fit
     from camchar.calib.inputs import from_detections
     from camchar.calib.names import parse_models
     from camchar.detect import detect_images, save_detections
@@ -93,13 +94,13 @@ def library_stages(paths, out: Path):
     t["detect (2 worker processes)"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     data, rejected = from_detections(dets, str(paths[0].parent))
-    res = calibrate(data, parse_models(MODELS), rejected=rejected, n_views_total=len(dets.views), workers=2)
-    t["fit + diagnostics + cross-validation (2 worker processes)"] = time.perf_counter() - t1
+    res = calibrate(data, parse_models(MODELS), rejected=rejected, n_views_total=len(dets.views), workers=2,
+                    on_fit=lambda fr: export_fit(fr, out),
+                    meanwhile=lambda: save_detections(out / "detections.json", dets, force=True))
+    t["fits + diagnostics + cross-validation + model files (2 worker processes)"] = time.perf_counter() - t1
     t2 = time.perf_counter()
-    export_models(res, out, force=True, workers=2)
-    save_detections(out / "detections.json", dets, force=True)
     res.save(out / "calibration.json", force=True)
-    t["export + json"] = time.perf_counter() - t2
+    t["calibration.json"] = time.perf_counter() - t2
     for name, fr in res.fits.items():
         t[f"  {name} fit (its worker's time)"] = fr.fit_time_s
     return res, dets, t
@@ -116,6 +117,10 @@ def main():
     print(f"  rendered in {time.perf_counter() - t0:.1f} s (not timed below)")
     for p in paths:  # warm the file cache
         p.read_bytes()
+    # camchar's bytecode, as an installed package has it (NumPy's and OpenCV's are compiled at
+    # install; an editable install under PYTHONDONTWRITEBYTECODE would compile camchar each run)
+    import camchar
+    compileall.compile_dir(Path(camchar.__file__).parent, quiet=1)
     script = base / "opencv_script.py"
     script.write_text(OPENCV_SCRIPT)
     runs = {"opencv": [], "camchar --no-cv": [], "camchar (with cross-validation)": []}
