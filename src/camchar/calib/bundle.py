@@ -433,7 +433,9 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
         p[free] += step
         m1 = model.with_params(p)
         dsub = data.subset_views(sub)
-        _, r1, _, _ = _refine_poses(m1, poses[sub], dsub, kind, iters=POSE_MAX_ITERS, min_iters=2)
+        # the poses start at their first-order response to the step (-A^-1 B dp)
+        start = poses[sub] - X[sub, :, :-1] @ step
+        _, r1, _, _ = _refine_poses(m1, start, dsub, kind, iters=POSE_MAX_ITERS, min_iters=1)
         actual = float(cost_v[sub].sum()) - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
         if predicted <= 1e-12 * max(float(cost_v[sub].sum()), 1e-300) or 0.8 <= actual / predicted <= 1.2:
             out.append((m1, "one-step"))

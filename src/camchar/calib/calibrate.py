@@ -359,9 +359,10 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
 def _compare(res: CalibrationResult) -> None:
     rows = {n: _summary_row(f) for n, f in res.fits.items()}
     names = list(res.fits)
+    rays: dict = {}  # each model's grid rays, unprojected once for all its pairs
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            d = projection_diff(res.fits[a].model, res.fits[b].model, observed=res.fits[a].data.pixels)
+            d = projection_diff(res.fits[a].model, res.fits[b].model, observed=res.fits[a].data.pixels, rays=rays)
             res.model_diff.append({"a": a, "b": b, **d})
             for x, y in ((a, b), (b, a)):
                 rows[x]["max_diff_px"][y] = d["max_px"]

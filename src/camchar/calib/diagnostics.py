@@ -95,7 +95,8 @@ def _occupied(q, observed, image_size, cells=10):
     return occ[cell(q)]
 
 
-def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.ndarray | None = None) -> dict:
+def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.ndarray | None = None,
+                    rays: dict | None = None) -> dict:
     """Largest and RMS pixel difference between two models over the whole image.
 
     Rays of ``a`` on a pixel grid are rotated by the rotation that best maps them onto the rays
@@ -110,10 +111,21 @@ def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.n
         ``max_px``, ``rms_px`` (whole image), ``max_observed_px``, ``rms_observed_px``
         (observed cells; NaN without ``observed``), ``rotation_deg``, ``valid`` (grid points
         where both models are defined).
+
+    ``rays``: a dict kept by the caller across calls, so each model's grid is unprojected once
+    when many pairs are compared (keyed by model identity and grid step).
     """
     q = a.pixel_grid(step_px)
-    ra = a.unproject(q)
-    rb = b.unproject(q)
+
+    def unproject(m):
+        if rays is None or m.image_size != a.image_size:
+            return m.unproject(q)
+        key = (id(m), step_px)
+        if key not in rays:
+            rays[key] = (m, m.unproject(q))  # the model is kept so its id stays its own
+        return rays[key][1]
+
+    ra, rb = unproject(a), unproject(b)
     ok = np.all(np.isfinite(ra), axis=1) & np.all(np.isfinite(rb), axis=1)
     nan = float("nan")
     if ok.sum() < 3:

@@ -16,7 +16,6 @@ from typing import Any, Callable, Iterable, TypeVar
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from camchar.errors import CamcharError
 from camchar.io.atomic import json_default
@@ -91,6 +90,8 @@ def progress(items: Iterable[T], total: int | None = None, description: str = ""
     if state.quiet or not err_console.is_terminal:
         yield from items
         return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
         console=err_console, transient=True,
