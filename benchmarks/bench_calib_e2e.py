@@ -150,8 +150,10 @@ def main():
           f"{res.data_summary['n_views_used']} views of {len(dets.views)}")
     for k, v in parts.items():
         print(f"    {k}: {v:.2f} s")
-    o5 = res.fits["opencv5"].model.params
-    print(f"    opencv5 fx {o5[0]:.1f} cx {o5[2]:.1f} cy {o5[3]:.1f}; RMS/pt {res.fits['opencv5'].rms_per_point_px:.3f} px")
+    for name in ("heikkila", "opencv5"):
+        if name in res.fits:
+            p = res.fits[name].model.params
+            print(f"    {name} fx {p[0]:.1f} cx {p[2]:.1f} cy {p[3]:.1f}; RMS/pt {res.fits[name].rms_per_point_px:.3f} px")
     how = {}
     for v in dets.views:
         how[v.meta.get("detector", v.status) if v.usable else v.status] = how.get(
