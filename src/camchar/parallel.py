@@ -27,7 +27,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 import cv2
 
-__all__ = ["can_fork", "fork_pool", "fork_map", "one_opencv_thread"]
+__all__ = ["can_fork", "fork_pool", "fork_map", "run_isolated", "one_opencv_thread", "WorkerDied"]
 
 
 @contextlib.contextmanager
@@ -76,12 +76,33 @@ def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
     return ex
 
 
+class WorkerDied(RuntimeError):
+    """A worker process ended abruptly on this item (a crash in a native library, or killed),
+    also when the item was tried again in a process of its own."""
+
+
 _TASK: tuple[Callable, Sequence] | None = None
 
 
 def _run(i: int) -> Any:
     fn, items = _TASK
     return fn(items[i])
+
+
+def _isolated(indices) -> dict:
+    """Run each ``_TASK`` item of ``indices`` in a fresh one-worker pool: ``{i: result or WorkerDied}``."""
+    out = {}
+    for i in indices:
+        pool = fork_pool(1)
+        if pool is None:  # cannot fork here any more: the caller's items stay undone
+            break
+        try:
+            out[i] = pool.submit(_run, i).result()
+        except BrokenProcessPool:
+            out[i] = WorkerDied(f"the worker process died on item {i} (twice)")
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return out
 
 
 def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
@@ -92,22 +113,56 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
     only the results travel back (they must pickle). ``meanwhile`` runs in this process while
     the workers work. Returns ``None``, having done nothing, when there is too little work to
     share or forking is not safe here (see :func:`can_fork`); the caller then does the work
-    itself.
+    itself. A worker that dies takes its pool down: the items left unfinished are then tried
+    again one by one, each in a process of its own, and an item whose process dies again
+    gives a :class:`WorkerDied` in its place (not retried in this process, which it would
+    take down too).
     """
     global _TASK
     items = list(items)
     if workers < 2 or len(items) < 2 or not can_fork():
         return None
+    previous = _TASK  # a fork_map inside a worker's task must leave the worker's own task in place
     with one_opencv_thread():
         _TASK = (fn, items)
         pool = fork_pool(min(workers, len(items)))
+        out: dict = {}
         try:
             pending = [pool.submit(_run, i) for i in range(len(items))]
             if meanwhile is not None:
                 meanwhile()
-            return [f.result() for f in pending]
-        except BrokenProcessPool:
-            return None  # a worker died: the caller does the work itself
+            for i, f in enumerate(pending):
+                try:
+                    out[i] = f.result()
+                except BrokenProcessPool:
+                    pass
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
-            _TASK = None
+        try:
+            lost = [i for i in range(len(items)) if i not in out]
+            if lost:
+                out.update(_isolated(lost))
+            if len(out) < len(items):
+                return None
+            return [out[i] for i in range(len(items))]
+        finally:
+            _TASK = previous
+
+
+def run_isolated(fn: Callable[[Any], Any], items: Sequence) -> list | None:
+    """``[fn(x) for x in items]``, each item in a forked process of its own, in turn: an item
+    that kills its process gives a :class:`WorkerDied` instead of taking this process down.
+    For redoing work after a worker died; ``None`` where forking is not safe (see
+    :func:`can_fork`)."""
+    global _TASK
+    items = list(items)
+    if not can_fork():
+        return None
+    previous = _TASK
+    with one_opencv_thread():
+        _TASK = (fn, items)
+        try:
+            out = _isolated(range(len(items)))
+        finally:
+            _TASK = previous
+    return [out[i] for i in range(len(items))] if len(out) == len(items) else None

@@ -285,3 +285,19 @@ def test_refit_subsets_one_step_and_fallback():
             # within a fifth of a standard deviation of the subset's optimum (one step is not
             # iterated to convergence; a refit is)
             assert np.all(np.abs(m.params - ref.params)[fr.free] < (0.2 if how == "one-step" else 1e-3) * sd)
+
+
+def test_a_model_whose_solver_fails_is_left_out_and_the_others_go_on(monkeypatch):
+    import cv2
+
+    import camchar.calib.calibrate as cc
+
+    def broken(*a, **k):
+        raise cv2.error("calibrateCamera: simulated failure")
+
+    monkeypatch.setitem(cc.FITS, "opencv5", broken)
+    data = make_data(HEIK_CAM, 8, 0.2, seed=4)[0]
+    res = calibrate(data, ["heikkila", "opencv5", "poly3"], cross_validate=True)
+    assert sorted(res.fits) == ["heikkila", "poly3"]
+    assert any(w.startswith("opencv5: not fitted: error") and "simulated failure" in w for w in res.warnings)
+    assert res.fits["poly3"].cv_rms_px is not None

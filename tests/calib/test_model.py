@@ -94,3 +94,25 @@ def test_field_of_view_of_pinhole():
     cam = PinholeBrown((640, 480), fx=320.0, fy=320.0, cx=319.5, cy=239.5)
     fov = cam.field_of_view_deg()
     assert fov["horizontal"] == pytest.approx(2 * np.degrees(np.arctan(320 / 320)), rel=1e-6)
+
+
+def test_distortion_derivatives_without_the_rational_denominator():
+    # rational=False skips only the k4..k6 columns; everything else equals the general formula,
+    # and the general formula's k derivatives match finite differences
+    from camchar.calib.pinhole import distort_normalised
+
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(-0.6, 0.6, (50, 2))
+    k = np.array([-0.3, 0.1, 1e-3, -2e-3, 0.01, 0.0, 0.0, 0.0])
+    full, fast = distort_normalised(xy, k, rational=True), distort_normalised(xy, k, rational=False)
+    assert np.array_equal(full[0], fast[0]) and np.allclose(full[1], fast[1], rtol=0, atol=1e-15)
+    assert np.allclose(full[2][:, :, :5], fast[2][:, :, :5], rtol=0, atol=1e-15)
+    assert not fast[2][:, :, 5:].any() and np.abs(full[2][:, :, 5:]).max() > 0.01
+    for j in range(8):
+        h = np.zeros(8)
+        h[j] = 1e-7
+        num = (distort_normalised(xy, k + h)[0] - distort_normalised(xy, k - h)[0]) / 2e-7
+        assert np.allclose(num, full[2][:, :, j], atol=1e-6), j
+    # a non-zero k4 is never ignored
+    k[5] = 0.05
+    assert np.allclose(distort_normalised(xy, k, rational=False)[2], distort_normalised(xy, k)[2])

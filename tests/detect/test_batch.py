@@ -137,11 +137,15 @@ def crashing(source, *a, **k):
 B.detect_one = crashing
 dets = B.detect_images([sys.argv[1]], Board("chessboard", 6, 4, 0.03), workers=2, executor="process")
 print(sum(v.status == "found" for v in dets.views), len(dets.views))
+bad = [v for v in dets.views if v.status != "found"]
+print(len(bad), bad[0].image.endswith("v2.png"), bad[0].status, "worker process died" in bad[0].reason)
+calls = []
 def f(x):
+    calls.append(x)
     if os.getpid() != parent and x == 3:
         os._exit(3)
     return x
-print(fork_map(f, [1, 2, 3, 4]))
+print([type(r).__name__ if isinstance(r, Exception) else r for r in fork_map(f, [1, 2, 3, 4])], calls)
 """
 
 
@@ -155,8 +159,12 @@ def test_a_dying_worker_does_not_hang_or_lose_images(tmp_path, small_views):
                        timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
     lines = r.stdout.splitlines()
-    assert lines[0].split() == [str(len(small_views))] * 2  # every image found despite the crash
-    assert lines[1] == "None"  # fork_map gave up: the caller does the work itself
+    # every other image found despite the crash; the one that crashes its worker each time is
+    # reported (tried again in a process of its own, never in this one, which it would kill)
+    assert lines[0].split() == [str(len(small_views) - 1), str(len(small_views))]
+    assert lines[1].split() == ["1", "True", "unreadable", "True"]
+    # fork_map: the others' results, WorkerDied for the item that dies again; none ran here
+    assert lines[2] == "[1, 2, 'WorkerDied', 4] []"
 
 
 def test_no_fork_beside_other_threads():

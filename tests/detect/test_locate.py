@@ -79,3 +79,52 @@ def test_irregular_classic_grid_is_refused():
         step = bad[i] - bad[i - 1]
         bad[i] -= 0.45 * step
         assert not grid_is_regular(bad, BOARD.cols, BOARD.rows)
+
+
+def _decoys(img, px, n):
+    """``n`` small boxes in the image's corners and edges, away from the board's corners."""
+    H, W = img.shape
+    cands = [(0, 0, 48, 48), (W - 48, 0, W, 48), (0, H - 48, 48, H), (W - 48, H - 48, W, H),
+             (W // 2 - 24, 0, W // 2 + 24, 48), (W // 2 - 24, H - 48, W // 2 + 24, H)]
+    out = [b for b in cands if not np.any((px[:, 0] > b[0] - 10) & (px[:, 0] < b[2] + 10)
+                                          & (px[:, 1] > b[1] - 10) & (px[:, 1] < b[3] + 10))]
+    assert len(out) >= n
+    return out[:n]
+
+
+def test_more_regions_than_searched_keep_the_full_frame_open(monkeypatch):
+    # clutter groups that outnumber the searched regions must not hide the board
+    import camchar.detect.chessboard as cb
+
+    img = _views(1, seed=7)[0]
+    px = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m).pixels
+    for n, found in ((cb.MAX_REGIONS, False), (cb.MAX_REGIONS + 1, True)):
+        boxes = _decoys(img, px, n)
+        monkeypatch.setattr(cb, "chessboard_regions", lambda *a, **k: list(boxes))
+        det = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
+        assert (det.status == "found") == found, (n, det.status)
+        if found:
+            assert "board region" not in det.meta["detector"]
+            assert np.median(np.linalg.norm(det.pixels - px, axis=1)) < 0.05
+
+
+def test_wide_angle_classic_grid_is_the_last_resort(monkeypatch):
+    # a classic grid beyond the tight limits but within a wide lens's (simulated by tighter
+    # tight limits) is used when SB finds nothing; beyond both it is not
+    import camchar.detect.chessboard as cb
+
+    img = _views(1, seed=7)[0]
+    px = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m).pixels
+    real = cb.grid_is_regular
+    monkeypatch.setattr(cb, "_sb", lambda *a, **k: None)
+    for wide_ok in (True, False):
+        def regular(p, cols, rows, max_ratio=cb.GRID_MAX_STEP_RATIO, max_turn_deg=cb.GRID_MAX_TURN_DEG):
+            if max_ratio == cb.GRID_WIDE_STEP_RATIO:
+                return wide_ok and real(p, cols, rows, max_ratio, max_turn_deg)
+            return False  # every grid fails the tight limits
+        monkeypatch.setattr(cb, "grid_is_regular", regular)
+        det = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
+        assert (det.status == "found") == wide_ok
+        if wide_ok:
+            assert det.meta["detector"].endswith("(wide-angle grid)")
+            assert np.median(np.linalg.norm(det.pixels - px, axis=1)) < 0.05

@@ -400,8 +400,9 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
 
     Returns
     -------
-    list of (CameraModel, str)
-        The refitted model and ``"one-step"`` or ``"refit"`` per subset.
+    list of (CameraModel or None, str)
+        The refitted model and ``"one-step"`` or ``"refit"`` per subset (``None, "failed"``
+        where the subset's own fit fails too).
 
     References
     ----------
@@ -425,23 +426,30 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
     out = []
     for sub in subsets:
         sub = np.asarray(sub)
+        dsub = data.subset_views(sub)
         St, gt = S[sub].sum(axis=0), g[sub].sum(axis=0)
         d = np.sqrt(np.maximum(np.diag(St), 1e-300))
-        step = -np.linalg.lstsq(St / np.outer(d, d), gt / d, rcond=None)[0] / d
-        predicted = -0.5 * float(gt @ step)
-        p = model.params.copy()
-        p[free] += step
-        m1 = model.with_params(p)
-        dsub = data.subset_views(sub)
-        # the poses start at their first-order response to the step (-A^-1 B dp)
-        start = poses[sub] - X[sub, :, :-1] @ step
-        _, r1, _, _ = _refine_poses(m1, start, dsub, kind, iters=POSE_MAX_ITERS, min_iters=1)
-        actual = float(cost_v[sub].sum()) - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
-        if predicted <= 1e-12 * max(float(cost_v[sub].sum()), 1e-300) or 0.8 <= actual / predicted <= 1.2:
-            out.append((m1, "one-step"))
-        else:
+        try:
+            step = -np.linalg.lstsq(St / np.outer(d, d), gt / d, rcond=None)[0] / d
+        except np.linalg.LinAlgError:  # non-finite blocks (a view with points behind the camera)
+            step = np.full(int(free.sum()), np.nan)
+        if np.all(np.isfinite(step)):
+            predicted = -0.5 * float(gt @ step)
+            p = model.params.copy()
+            p[free] += step
+            m1 = model.with_params(p)
+            # the poses start at their first-order response to the step (-A^-1 B dp)
+            start = poses[sub] - X[sub, :, :-1] @ step
+            _, r1, _, _ = _refine_poses(m1, start, dsub, kind, iters=POSE_MAX_ITERS, min_iters=1)
+            actual = float(cost_v[sub].sum()) - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
+            if predicted <= 1e-12 * max(float(cost_v[sub].sum()), 1e-300) or 0.8 <= actual / predicted <= 1.2:
+                out.append((m1, "one-step"))
+                continue
+        try:
             m2, _, _ = fit_bundle(model, poses[sub], dsub, kind, free)
             out.append((m2, "refit"))
+        except (np.linalg.LinAlgError, ValueError):  # the subset determines nothing: left out
+            out.append((None, "failed"))
     return out
 
 

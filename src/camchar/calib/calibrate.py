@@ -21,8 +21,9 @@ The pipeline: (1) screen views (too few, collinear or duplicate points); (2) clo
 sigmas, sigma from the median absolute residual), whose surviving points every other model
 uses so all compare on the same data; (4) each requested model from its registry entry in
 :data:`FITS`, seeded from Heikkilä; (5) per fit: covariance, residuals, observability warnings,
-field of view, leave-views-out cross-validation; (6) the comparison table and the pairwise
-projection differences.
+field of view, leave-views-out cross-validation, then ``on_fit`` (the CLI writes the model's
+files there); steps 4 and 5 run in forked worker processes, one model each, with
+``workers > 1``; (6) the comparison table and the pairwise projection differences.
 
 References
 ----------
@@ -37,6 +38,7 @@ from __future__ import annotations
 import time
 from typing import Callable
 
+import cv2
 import numpy as np
 
 from camchar.calib.bundle import CalibData, covariance, evaluate, fit_poses, refit_subsets
@@ -47,7 +49,7 @@ from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
 from camchar.calib.result import CalibrationResult, FitResult
 from camchar.calib.names import ALL_MODELS, DEFAULT_MODELS, WIDE_MODELS, check_model_name, parse_models
 from camchar.errors import InputError
-from camchar.parallel import fork_map
+from camchar.parallel import WorkerDied, fork_map
 
 __all__ = ["calibrate", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "parse_models", "finish_fit",
            "screening_model"]
@@ -120,9 +122,10 @@ def _robust_outliers(res_px: np.ndarray, k: float = OUTLIER_K):
 def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
     """RMS per point of held-out views over ``folds`` leave-views-out refits (and their count).
 
-    Models fitted by camchar's own bundle adjustment are refitted to each training subset by
-    :func:`~camchar.calib.bundle.refit_subsets` from the full optimum; mrcal's by their
-    registry fit, seeded the same way. The held-out views' poses are then fitted with the
+    Every model but mrcal's (those fitted by OpenCV too: their parameters are camchar models
+    that the bundle adjustment evaluates) is refitted to each training subset by
+    :func:`~camchar.calib.bundle.refit_subsets` from the full optimum (a fold whose fit fails
+    is left out); mrcal's by their registry fit, seeded the same way. The held-out views' poses are then fitted with the
     camera fixed."""
     data = fitted.data
     V = data.n_views
@@ -326,6 +329,10 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
             fr = finish_fit(name, fitted, t1, opts, outliers, cross_validate)
         except (InputError, ImportError) as e:
             return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"
+        except (cv2.error, np.linalg.LinAlgError, ValueError, FloatingPointError) as e:
+            # a solver that fails on these data (OpenCV's, or a singular system): the model
+            # is left out and the others go on
+            return None, f"{name}: not fitted: {type(e).__name__}: {str(e).strip()[:300]}"
         if on_fit is not None:
             on_fit(fr)
         return fr, None
@@ -343,7 +350,9 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
 
     done = fork_map(one, models, workers, meanwhile_once) if workers > 1 else None
     meanwhile_once()  # the fits run here: before them
-    for name, (fr, warning) in zip(models, done or [one(n) for n in models]):
+    for name, got in zip(models, done or [one(n) for n in models]):
+        fr, warning = ((None, f"{name}: not fitted: its worker process died (a crash in a native library, "
+                        "or out of memory), also when tried again alone") if isinstance(got, WorkerDied) else got)
         if fr is None:
             res.warnings.append(warning)
         else:

@@ -52,11 +52,12 @@ True
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from camchar.calib.polyangle import PolyAngle
 from camchar.io.atomic import check_writable
-from camchar.parallel import fork_map
+from camchar.parallel import WorkerDied, fork_map
 
 __all__ = ["export_models", "export_fit", "export_targets", "EXPORT_FORMATS", "POLY1_KEY", "approximation_lines"]
 
@@ -108,8 +109,8 @@ def export_targets(names, formats=None) -> list[str]:
 
     Examples
     --------
-    >>> export_targets(["poly3"])
-    ['poly3.imagecal.txt', 'poly3.poly1.imagecal.txt', 'poly3.opencv.yaml', 'poly3.cameramodel', 'poly3.ros.yaml']
+    >>> export_targets(["poly3", "heikkila"], formats=["imagecal", "opencv"])
+    ['poly3.imagecal.txt', 'poly3.opencv.yaml', 'heikkila.imagecal.txt', 'heikkila.poly1.imagecal.txt', 'heikkila.opencv.yaml']
     """
     from camchar.calib.formats import output_name
 
@@ -117,7 +118,7 @@ def export_targets(names, formats=None) -> list[str]:
     for name in names:
         for fmt in _formats(formats):
             out.append(output_name(name, fmt))
-            if fmt == "imagecal":
+            if fmt == "imagecal" and not re.fullmatch(r"poly\d+", name):  # polynomials: written exactly
                 out.append(f"{name}.poly1.imagecal.txt")
     return out
 
@@ -206,7 +207,12 @@ def export_models(result, out_dir, force: bool = False, formats=None, workers: i
     # the models' files are independent: forked workers write them side by side
     per_model = fork_map(one, names, workers) if workers > 1 else None
     written = {}
-    for name, (files, errors, approx) in zip(names, per_model or [one(n) for n in names]):
+    for name, got in zip(names, per_model or [one(n) for n in names]):
+        if isinstance(got, WorkerDied):
+            result.warnings.append(f"{name}: files not written: the worker process died (also when tried again alone)")
+            written[name] = {}
+            continue
+        files, errors, approx = got
         fr = result.fits[name]
         fr.files.update(files)
         if approx:

@@ -32,7 +32,7 @@ __all__ = ["PinholeBrown", "OpenCVRational", "OpenCVIntrinsics", "distort_normal
 _INTR = ("fx", "fy", "cx", "cy")
 
 
-def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool | None = None
+def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool = True
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Apply Brown / OpenCV-rational distortion to normalised coordinates.
 
@@ -42,9 +42,10 @@ def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool | None = No
         Undistorted normalised coordinates ``(X/Z, Y/Z)``.
     k : (8,) ndarray
         ``k1, k2, p1, p2, k3, k4, k5, k6`` (OpenCV order; zeros for an unused term).
-    rational : bool, optional
-        Whether to compute the derivatives by ``k4, k5, k6`` (default: when any is non-zero);
-        ``False`` leaves those columns of ``d_k`` zero (a model without the denominator).
+    rational : bool
+        ``False`` for a model without the denominator (``k4 = k5 = k6 = 0``): the derivatives
+        by ``k4, k5, k6`` are not computed and their ``d_k`` columns are zero (with any of them
+        non-zero they are computed all the same).
 
     Returns
     -------
@@ -56,7 +57,7 @@ def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool | None = No
         Jacobian of ``xyd`` with respect to ``k``.
     """
     k1, k2, p1, p2, k3, k4, k5, k6 = k
-    rational = bool(k4 or k5 or k6) if rational is None else (rational or bool(k4 or k5 or k6))
+    rational = rational or bool(k4 or k5 or k6)
     x, y = xy[:, 0], xy[:, 1]
     r2 = x * x + y * y
     r4 = r2 * r2
@@ -134,7 +135,7 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
         z = points_cam[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = points_cam[:, :2] / z[:, None]
-        xyd, _, _ = distort_normalised(xy, self._k8(params))
+        xyd, _, _ = distort_normalised(xy, self._k8(params), self._rational)
         out = xyd * params[None, :2] + params[None, 2:4]
         out[~(z > 0)] = np.nan
         return out
@@ -173,7 +174,7 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
         k = self._k8(p)
         xy = target.copy()
         for _ in range(50):  # Newton on the distortion map; converges in a few steps
-            xyd, dxy, _ = distort_normalised(xy, k)
+            xyd, dxy, _ = distort_normalised(xy, k, self._rational)
             r = xyd - target
             det = dxy[:, 0, 0] * dxy[:, 1, 1] - dxy[:, 0, 1] * dxy[:, 1, 0]
             sx = (dxy[:, 1, 1] * r[:, 0] - dxy[:, 0, 1] * r[:, 1]) / det
@@ -181,7 +182,7 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
             xy = xy - np.stack([sx, sy], axis=-1)
             if np.nanmax(np.abs(r), initial=0.0) < 1e-14:
                 break
-        xyd, _, _ = distort_normalised(xy, k)
+        xyd, _, _ = distort_normalised(xy, k, self._rational)
         bad = ~np.all(np.abs(xyd - target) < 1e-9, axis=1)
         rays = np.concatenate([xy, np.ones((xy.shape[0], 1))], axis=1)
         rays /= np.linalg.norm(rays, axis=1, keepdims=True)

@@ -47,7 +47,7 @@ import numpy as np
 from camchar.detect.board import detect_board
 from camchar.detect.result import Detection, DetectionSet
 from camchar.errors import InputError
-from camchar.parallel import fork_pool, one_opencv_thread
+from camchar.parallel import WorkerDied, fork_pool, one_opencv_thread, run_isolated
 from camchar.targets import Board
 
 __all__ = ["IMAGE_SUFFIXES", "expand_inputs", "read_image", "detect_one", "detect_images", "collect_video_frames",
@@ -294,9 +294,18 @@ def detect_images(
                 done += 1
                 yield det
         except BrokenProcessPool:
-            # a worker process died (a crash in a native library): the rest here, one by one
-            for k in files[done:]:
-                views[k] = detect_one(sources[k], board, options=options)
+            # A worker process died (a crash in a native library, or out of memory): the rest
+            # one by one, each in a process of its own, so an image that crashes the detector
+            # again is reported instead of taking this process down; here where forking is
+            # not safe any more (a progress display's thread).
+            procs.shutdown(wait=True, cancel_futures=True)
+            rest = files[done:]
+            again = run_isolated(lambda k: detect_one(sources[k], board, options=options), rest)
+            for k, det in zip(rest, again or [None] * len(rest)):
+                if isinstance(det, WorkerDied):
+                    det = Detection(sources[k], "unreadable", "the detector's worker process died on this image "
+                                    "(a crash in OpenCV, or out of memory), also when tried again alone")
+                views[k] = det if det is not None else detect_one(sources[k], board, options=options)
                 yield views[k]
         for vpath, items in video.items():
             frames = {f: k for k, f in items}

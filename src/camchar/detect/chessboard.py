@@ -9,9 +9,12 @@ classic detector misses in the full frame are found in the crop; a classic grid 
 or columns do not step on smoothly (:func:`grid_is_regular`: misplaced border corners on
 steep views) is refused. When every region found was searched in vain the image is given up
 (the saddle points found no other board-like group), unless the classic detector saw an
-irregular grid; with no region, or one too large to crop, SB runs on the whole image with
-``CALIB_CB_NORMALIZE_IMAGE`` (and, when no region could be searched, ``CALIB_CB_EXHAUSTIVE``
-and the classic detector after it). SB's costly ``CALIB_CB_ACCURACY`` stage is left out: the
+irregular grid or more regions were found than are searched (:data:`MAX_REGIONS`); with no
+region, or one too large to crop, SB runs on the whole image with
+``CALIB_CB_NORMALIZE_IMAGE`` (and ``CALIB_CB_EXHAUSTIVE`` when no region could be searched or a
+classic grid was refused; the classic detector on the whole image when no region could be
+searched). A refused classic grid within a wide-angle lens's limits
+(:data:`GRID_WIDE_STEP_RATIO`) is the last resort when SB finds nothing. SB's costly ``CALIB_CB_ACCURACY`` stage is left out: the
 symmetry refinement that follows (:func:`camchar.detect.refine.refine_corners_symmetric`)
 makes it redundant (0.034 px median error against rendered truth). The corners are then put
 into the canonical order of :mod:`camchar.detect.ordering`. With ``refine=None`` (OpenCV's
@@ -69,6 +72,10 @@ _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-3
 #: views) give 1.8-3.7 / 18-34 deg. A grid refused here goes on to SB, so the limits are tight.
 GRID_MAX_STEP_RATIO = 1.5
 GRID_MAX_TURN_DEG = 12.0
+#: Wider limits, between the good fisheye grids and the misplaced corners above: a refused
+#: grid within them is kept and used when SB finds nothing.
+GRID_WIDE_STEP_RATIO = 1.75
+GRID_WIDE_TURN_DEG = 16.0
 
 
 def grid_is_regular(pixels: np.ndarray, cols: int, rows: int, max_ratio: float = GRID_MAX_STEP_RATIO,
@@ -105,22 +112,27 @@ def grid_is_regular(pixels: np.ndarray, cols: int, rows: int, max_ratio: float =
 
 
 def _classic(gray, cols, rows, offset=(0, 0), whole=None):
-    """``(corners or None, irregular)``: ``irregular`` when the detector returned a grid that
-    :func:`grid_is_regular` refused (a board is there, its corners are not all right)."""
+    """``(corners or None, irregular, wide)``: ``irregular`` when the detector returned a grid
+    that :func:`grid_is_regular` refused (a board is there, its corners are not all right);
+    ``wide``: such a grid's corners when they pass the limits of a wide-angle lens
+    (:data:`GRID_WIDE_STEP_RATIO`), kept as the last resort."""
     ok, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=CLASSIC_FLAGS)
     if not (ok and corners is not None and len(corners) == cols * rows):
-        return None, False
-    if not grid_is_regular(corners.reshape(-1, 2), cols, rows):
-        return None, True  # misplaced corners: let SB try
-    c = corners.reshape(-1, 2).astype(float) + offset
+        return None, False, None
+    c = corners.reshape(-1, 2).astype(float)
+    if not grid_is_regular(c, cols, rows, GRID_WIDE_STEP_RATIO, GRID_WIDE_TURN_DEG):
+        return None, True, None  # misplaced corners: let SB try
+    regular = grid_is_regular(c, cols, rows)
+    c = c + offset
     spacing = float(np.median(neighbour_spacing_px(Board("chessboard", cols, rows, 1.0), c)))
     win = int(np.clip(round(spacing / 4), 2, 11))
     full = gray if whole is None else whole
     c = cv2.cornerSubPix(full, c.astype(np.float32).reshape(-1, 1, 2), (win, win), (-1, -1), _SUBPIX_CRITERIA)
     c = c.reshape(-1, 2).astype(float)
-    if not grid_is_regular(c, cols, rows):
-        return None, True  # a corner pulled onto another feature
-    return c, False
+    if regular and grid_is_regular(c, cols, rows):
+        return c, False, None
+    # refused (or a corner pulled onto another feature): SB next; a wide lens's grid may be right
+    return None, True, (c if grid_is_regular(c, cols, rows, GRID_WIDE_STEP_RATIO, GRID_WIDE_TURN_DEG) else None)
 
 
 def _sb(gray, cols, rows, flags, offset=(0, 0)):
@@ -134,40 +146,52 @@ def _sb(gray, cols, rows, flags, offset=(0, 0)):
 CROP_MAX_AREA = 0.7
 
 
+#: Board regions searched per image, best first; when there are more, the full frame stays open.
+MAX_REGIONS = 3
+
+
 def _find(gray, cols, rows, classic, quick_first=False):
-    boxes = chessboard_regions(gray, cols * rows, max_area_fraction=CROP_MAX_AREA, include_large=True) if quick_first else []
+    boxes = (chessboard_regions(gray, cols * rows, max_area_fraction=CROP_MAX_AREA, max_regions=MAX_REGIONS + 1,
+                                include_large=True) if quick_first else [])
     H, W = gray.shape[:2]
     small = [b for b in boxes if (b[2] - b[0]) * (b[3] - b[1]) <= CROP_MAX_AREA * W * H]
-    irregular = False
+    more = len(small) > MAX_REGIONS  # candidates left unsearched: the board may be among them
+    small = small[:MAX_REGIONS]
+    irregular, wide = False, None
     for x0, y0, x1, y1 in small:
         # The board's region first: the detectors are several times faster on it, and the
         # classic one (1-5 ms to find a board, tens of ms to fail on a crop) finds small, steep
         # boards there that it misses in the full frame.
         crop = np.ascontiguousarray(gray[y0:y1, x0:x1])
         off = np.array([x0, y0], float)
-        px, bad = _classic(crop, cols, rows, off, gray) if classic else (None, False)
+        px, bad, w = _classic(crop, cols, rows, off, gray) if classic else (None, False, None)
         irregular |= bad
+        wide = wide if wide is not None else w
         if px is not None:
             return px, _HOW["classic"] + " (board region)"
         px = _sb(crop, cols, rows, 0, off)
         if px is not None:
             return px, _HOW["sb"] + " (board region)"
-    if small and len(small) == len(boxes) and not irregular:
+    if small and not more and len(small) == len(boxes) and not irregular:
         # Every linked group of corners was searched and none is the board (too steep or
         # small for the detectors): the full frame holds nothing else that looks like one.
         return None, ""
-    # The full frame: no region, or one too large to crop. SB's exhaustive pass and the
-    # classic search (0.3 s and up to 1 s when they fail) only when no region was searched.
-    for flags in ((SB_QUICK_FLAGS[:1] if small and not irregular else SB_QUICK_FLAGS) if quick_first
-                  else (SB_FLAGS,)):
+    # The full frame: no region, one too large to crop, or regions left unsearched. SB's
+    # exhaustive pass and the classic search (0.3 s and up to 1 s when they fail) only when
+    # no region was searched, or a classic grid was refused.
+    exhaustive = not small or irregular
+    for flags in ((SB_QUICK_FLAGS if exhaustive else SB_QUICK_FLAGS[:1]) if quick_first else (SB_FLAGS,)):
         px = _sb(gray, cols, rows, flags)
         if px is not None:
             return px, _HOW["sb"]
-    if not classic or small:
-        return None, ""
-    px, _ = _classic(gray, cols, rows)
-    if px is not None:
-        return px, _HOW["classic"]
+    if classic and not small:
+        px, _, w = _classic(gray, cols, rows)
+        if px is not None:
+            return px, _HOW["classic"]
+        wide = wide if wide is not None else w
+    if wide is not None:
+        # the last resort: a classic grid within a wide-angle lens's limits, where SB saw none
+        return wide, _HOW["classic"] + " (wide-angle grid)"
     return None, ""
 
 
@@ -188,7 +212,8 @@ def detect_chessboard(image: np.ndarray, cols: int, rows: int, spacing_m: float 
     refine : {"symmetric", None}
         Corner refinement after OpenCV's (see :data:`CORNER_REFINERS`).
     classic_fallback : bool
-        Try ``findChessboardCorners`` + ``cornerSubPix`` when the SB detector fails.
+        Use the classic ``findChessboardCorners`` + ``cornerSubPix`` too: first on each board
+        region (before SB), and on the whole image after SB when no region was found.
 
     Returns
     -------

@@ -122,8 +122,10 @@ def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float 
     Returns
     -------
     boxes : list of tuple of int
-        Best first (the group whose size is nearest ``n_corners``); empty when no group of
-        linked saddle points looks like the board.
+        The low threshold's groups first, then the high threshold's new ones (a board that
+        stands alone only there), each best first (the group whose size is nearest
+        ``n_corners``); cut to ``max_regions``; empty when no group of linked saddle points
+        looks like the board.
     """
     pts0, val0 = saddle_points(gray, 3 * n_corners)
     if len(pts0) < n_corners // 2:
