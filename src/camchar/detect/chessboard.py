@@ -169,7 +169,7 @@ def _find(gray, cols, rows, classic, quick_first=False):
         wide = wide if wide is not None else w
         if px is not None:
             return px, _HOW["classic"] + " (board region)"
-        px = _sb(crop, cols, rows, 0, off)
+        px = _sb(crop, cols, rows, 0, off)  # without NORMALIZE_IMAGE: with it, 2 fewer views on the real sets
         if px is not None:
             return px, _HOW["sb"] + " (board region)"
     if small and not more and len(small) == len(boxes) and not irregular:
