@@ -1,8 +1,9 @@
 """The ``camchar`` command line (typer).
 
-Each command lives in its own module of this package and is registered below, so a
-newcomer finds ``camchar detect`` in ``cli/detect.py``. A module that fails to import
-(a feature under construction) does not take the whole CLI down.
+Each command lives in its own module of this package and is registered by :func:`build_app`,
+so a newcomer finds ``camchar detect`` in ``cli/detect.py``. A module that fails to import
+(a feature under construction) does not take the whole CLI down. ``camchar.cli.app`` has every
+command; the console script loads only the one it runs.
 """
 
 from __future__ import annotations
@@ -22,23 +23,12 @@ import typer  # noqa: E402
 from camchar import __version__  # noqa: E402
 from camchar.cli.common import state  # noqa: E402
 
-app = typer.Typer(
-    name="camchar",
-    help="Camera calibration and characterisation for machine-vision navigation.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    context_settings={"help_option_names": ["-h", "--help"]},
-)
-
-
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"camchar {__version__}")
         raise typer.Exit()
 
 
-@app.callback()
 def _root(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only errors and requested output."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="More detail; tracebacks on errors."),
@@ -48,19 +38,54 @@ def _root(
     state.verbose = verbose
 
 
-# (module, attribute): a typer.Typer sub-app named like the module, or a register(app) function.
+#: Command modules: each has ``register(app)``.
 _COMMANDS = [
     "synth", "detect", "calibrate", "convert", "ifov", "colour", "atmosphere", "led", "pose", "report", "demo",
 ]
 
-for _name in _COMMANDS:
-    try:
-        _mod = importlib.import_module(f"camchar.cli.{_name}")
-    except ModuleNotFoundError as _e:
-        if _e.name != f"camchar.cli.{_name}":
-            raise
-        continue
-    _mod.register(app)
+
+def build_app(names=None) -> typer.Typer:
+    """The ``camchar`` typer app with the commands ``names`` (default all)."""
+    app = typer.Typer(
+        name="camchar",
+        help="Camera calibration and characterisation for machine-vision navigation.",
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+        context_settings={"help_option_names": ["-h", "--help"]},
+    )
+    app.callback()(_root)
+    for name in _COMMANDS if names is None else names:
+        try:
+            mod = importlib.import_module(f"camchar.cli.{name}")
+        except ModuleNotFoundError as e:
+            if e.name != f"camchar.cli.{name}":
+                raise
+            continue
+        mod.register(app)
+    return app
+
+
+def _requested(argv: list[str]) -> list[str] | None:
+    """The commands ``main`` loads: only the one named on the command line (typer builds the
+    parser of every registered command at each start, 20 ms for all), else all (``None``: help,
+    a typo).
+
+    Examples
+    --------
+    >>> _requested(["-q", "ifov", "--square", "0.026"]), _requested(["--help"]), _requested(["ifo"])
+    (['ifov'], None, None)
+    """
+    first = next((a for a in argv if not a.startswith("-")), None)
+    return [first] if first in _COMMANDS else None
+
+
+def __getattr__(name: str):
+    # ``camchar.cli.app``, with every command, built on first use (tests, typer's CliRunner)
+    if name == "app":
+        globals()["app"] = build_app()
+        return globals()["app"]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
@@ -73,7 +98,7 @@ def main() -> None:
     import sys
 
     try:
-        app()
+        build_app(_requested(sys.argv[1:]))()
         code = 0
     except SystemExit as e:
         code = e.code
