@@ -1,7 +1,8 @@
 """Heikkilä and Silvén's four-step camera calibration with implicit image correction.
 
 1. Closed-form start: DLT resection for non-coplanar targets, Zhang's homography method for
-   planar boards (no distortion).
+   planar boards (no distortion), then Zhang's linear estimate of ``k1, k2`` given that
+   start (:func:`radial_start`, kept where it lowers the start's reprojection error).
 2. Non-linear refinement of focal length, aspect ratio, principal point, radial ``k1, k2`` and
    tangential ``p1, p2`` jointly with the view poses (Levenberg-Marquardt; here
    :class:`~camchar.calib.pinhole.PinholeBrown` with ``k3 = 0`` fixed, ``fy = aspect * fx``).
@@ -47,7 +48,7 @@ from camchar.calib.geometry import (dlt_camera, homography_dlt, pose_from_homogr
 from camchar.calib.pinhole import PinholeBrown
 from camchar.errors import InputError
 
-__all__ = ["Fitted", "closed_form_start", "calibrate_heikkila1997", "circle_centre_bias",
+__all__ = ["Fitted", "closed_form_start", "radial_start", "calibrate_heikkila1997", "circle_centre_bias",
            "fit_inverse_model", "apply_inverse_model", "HEIKKILA_FREE"]
 
 #: f, aspect (as fx, fy), principal point, k1, k2, p1, p2 free; k3 fixed at 0.
@@ -95,6 +96,40 @@ def closed_form_start(data: CalibData):
     K = np.median(np.array(Ks), axis=0)
     K[0, 1] = 0.0
     return K, poses, "dlt"
+
+
+def radial_start(K: np.ndarray, poses: np.ndarray, data: CalibData) -> tuple[float, float]:
+    """Linear least-squares ``k1, k2`` given the closed-form ``K`` and poses (Zhang 2000, 3.3).
+
+    Each observation ``u_obs = u + (u - u0) (k1 r^2 + k2 r^4)`` (and the same for ``v``), with
+    ``u`` the distortion-free projection and ``r`` its normalised radius, is one linear
+    equation in ``k1, k2``. A start only: ``K`` itself is biased by the distortion it ignores.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from camchar.calib.bundle import synthetic_data
+    >>> from camchar.targets import Board
+    >>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0, k1=-0.2)
+    >>> poses = np.array([[0.2, -0.1, 0.0, -0.1, -0.07, 0.5], [-0.2, 0.2, 0.1, -0.1, -0.07, 0.6]])
+    >>> k1, k2 = radial_start(cam.camera_matrix, poses, synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses))
+    >>> round(k1, 3), abs(k2) < 1e-6
+    (-0.2, True)
+    """
+    pc = transform_points(poses, data.view, data.object_points)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = pc[:, :2] / pc[:, 2:3]
+    ok = np.all(np.isfinite(xy), axis=1) & (pc[:, 2] > 0)
+    xy = xy[ok]
+    r2 = np.sum(xy**2, axis=1)
+    c = K[:2, 2]
+    d = xy * [K[0, 0], K[1, 1]]  # u - u0, v - v0
+    A = np.concatenate([np.stack([d[:, 0] * r2, d[:, 0] * r2**2], 1), np.stack([d[:, 1] * r2, d[:, 1] * r2**2], 1)])
+    b = np.concatenate([data.pixels[ok, 0] - c[0] - d[:, 0], data.pixels[ok, 1] - c[1] - d[:, 1]])
+    if len(b) < 4:
+        return 0.0, 0.0
+    k, *_ = np.linalg.lstsq(A, b, rcond=None)
+    return float(k[0]), float(k[1])
 
 
 def _circle_boundary(n: int = 64):
@@ -168,6 +203,11 @@ def fit_inverse_model(model: PinholeBrown, step_px: int = 12) -> dict:
             "grid_points": int(ok.sum())}
 
 
+def _start_cost(model, poses, data) -> float:
+    r = model.project(transform_points(poses, data.view, data.object_points)) - data.pixels
+    return float(np.sum(r * r)) if np.all(np.isfinite(r)) else np.inf
+
+
 def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, circular: bool = False,
                            start=None, iterations: int = 3, initial: PinholeBrown | None = None) -> Fitted:
     """Heikkilä and Silvén's (1997) four-step calibration of a pinhole + ``k1 k2 p1 p2`` camera.
@@ -209,8 +249,15 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
         diameter_m = diameter_m or board.dot_diameter
     K, poses, method = start if start is not None else closed_form_start(data)
     w, h = data.image_size
-    model = (PinholeBrown((w, h), fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2]) if initial is None
-             else initial)
+    if initial is None:
+        model = PinholeBrown((w, h), fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2])
+        # Zhang's linear radial estimate, where it brings the start closer (fewer LM steps)
+        k1, k2 = radial_start(K, poses, data)
+        trial = PinholeBrown((w, h), fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2], k1=k1, k2=k2)
+        if _start_cost(trial, poses, data) < _start_cost(model, poses, data):
+            model = trial
+    else:
+        model = initial
     model, poses, info = fit_bundle(model, poses, data, "pixel", HEIKKILA_FREE)
     used = data
     bias_stats = None
