@@ -390,7 +390,8 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
     subsets: per view, the Schur complement ``S_v = C_v - B_v^T A_v^-1 B_v`` of its pose block
     and the reduced gradient ``s_v``, then ``dp = -(sum S_v)^-1 sum s_v`` over the subset.
     The step is kept when the subset's cost falls by what the quadratic model predicts (within
-    20 %, a trust-region gain ratio); otherwise (nearly degenerate parameters, as in OpenCV's
+    20 %, a trust-region gain ratio; the cost at the poses' first-order response first, then
+    with the poses refined); otherwise (nearly degenerate parameters, as in OpenCV's
     rational model) the subset is refitted by :func:`fit_bundle` from the full optimum.
 
     Parameters
@@ -438,11 +439,18 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
             p = model.params.copy()
             p[free] += step
             m1 = model.with_params(p)
-            # the poses start at their first-order response to the step (-A^-1 B dp)
+            # The poses at their first-order response to the step (-A^-1 B dp): where the cost
+            # there already falls as predicted the step holds (re-optimised poses could only
+            # lower it further); otherwise the poses are refined and the step checked again.
             start = poses[sub] - X[sub, :, :-1] @ step
-            _, r1, _, _ = _refine_poses(m1, start, dsub, kind, iters=POSE_MAX_ITERS, min_iters=1)
-            actual = float(cost_v[sub].sum()) - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
-            if predicted <= 1e-12 * max(float(cost_v[sub].sum()), 1e-300) or 0.8 <= actual / predicted <= 1.2:
+            c0 = float(cost_v[sub].sum())
+            for iters in (0, POSE_MAX_ITERS):
+                _, r1, _, _ = _refine_poses(m1, start, dsub, kind, iters=iters, min_iters=min(iters, 1))
+                actual = c0 - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
+                ok = predicted <= 1e-12 * max(c0, 1e-300) or 0.8 <= actual / predicted <= 1.2
+                if ok:
+                    break
+            if ok:
                 out.append((m1, "one-step"))
                 continue
         try:
