@@ -125,20 +125,20 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
     previous = _TASK  # a fork_map inside a worker's task must leave the worker's own task in place
     with one_opencv_thread():
         _TASK = (fn, items)
-        pool = fork_pool(min(workers, len(items)))
-        out: dict = {}
         try:
-            pending = [pool.submit(_run, i) for i in range(len(items))]
-            if meanwhile is not None:
-                meanwhile()
-            for i, f in enumerate(pending):
-                try:
-                    out[i] = f.result()
-                except BrokenProcessPool:
-                    pass
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-        try:
+            pool = fork_pool(min(workers, len(items)))
+            out: dict = {}
+            try:
+                pending = [pool.submit(_run, i) for i in range(len(items))]
+                if meanwhile is not None:
+                    meanwhile()
+                for i, f in enumerate(pending):
+                    try:
+                        out[i] = f.result()
+                    except BrokenProcessPool:
+                        pass
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
             lost = [i for i in range(len(items)) if i not in out]
             if lost:
                 out.update(_isolated(lost))

@@ -88,6 +88,26 @@ def test_an_existing_model_file_stops_the_run_before_anything_is_written(tmp_pat
     assert (out / "poly3.imagecal.txt").read_text() == "mine\n"
 
 
+def test_a_run_that_fails_midway_leaves_nothing(tmp_path, data, monkeypatch):
+    # model files are written as each model is fitted: a later failure must take them back
+    import camchar.calib.calibrate as cc
+
+    real = cc.finish_fit
+
+    def failing(name, *a, **k):
+        if name == "poly3":
+            raise RuntimeError("simulated crash in a fit")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(cc, "finish_fit", failing)
+    src = _csv(tmp_path / "pts.csv", data)
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila,poly3", "--no-cv",
+                            "--workers", "1"])
+    assert r.exit_code != 0 and "simulated crash" in (r.output + repr(r.exception))
+    assert not out.exists()
+
+
 def test_cli_on_detections_json_reports_rejected_view(tmp_path, data):
     src = _detections(tmp_path / "det.json", data)
     out = tmp_path / "o"

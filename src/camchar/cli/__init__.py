@@ -73,11 +73,15 @@ def _requested(argv: list[str]) -> list[str] | None:
 
     Examples
     --------
-    >>> _requested(["-q", "ifov", "--square", "0.026"]), _requested(["--help"]), _requested(["ifo"])
-    (['ifov'], None, None)
+    >>> _requested(["-q", "ifov", "--square", "0.026"]), _requested(["ifov", "--help"])
+    (['ifov'], ['ifov'])
+    >>> _requested(["--help"]), _requested(["--help", "ifov"]), _requested(["ifo"])
+    (None, None, None)
     """
-    first = next((a for a in argv if not a.startswith("-")), None)
-    return [first] if first in _COMMANDS else None
+    i = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
+    if i is None or argv[i] not in _COMMANDS or {"-h", "--help"} & set(argv[:i]):
+        return None  # the root's help lists every command
+    return [argv[i]]
 
 
 def __getattr__(name: str):

@@ -150,8 +150,11 @@ def register(app: typer.Typer) -> None:
         from camchar.calib.export import export_targets
 
         # every file this run may write is checked before any is written
-        for path in [cal_path, det_path] + [out / fn for fn in export_targets(names)]:
+        targets = [cal_path, det_path] + [out / fn for fn in export_targets(names)]
+        for path in targets:
             check_writable(path, force)
+        new = [p for p in targets if not p.exists()]  # removed again if the run fails
+        new_dir = not out.exists()
         data, rejected, dets = _load(inputs, board, _parse_size(image_size), workers)
         from camchar.calib.calibrate import calibrate
         from camchar.calib.export import export_fit
@@ -160,18 +163,28 @@ def register(app: typer.Typer) -> None:
         # Called only once the data have passed calibrate's checks (bad input writes nothing)
         def export(fr):  # in the worker that made the fit, while the other models are fitted
             out.mkdir(parents=True, exist_ok=True)
-            fr.warnings.extend(export_fit(fr, out)[1])
+            fr.extra["export_errors"] = export_fit(fr, out)[1]
 
         def save_dets():
             if dets is not None:
                 out.mkdir(parents=True, exist_ok=True)
                 save_detections(det_path, dets, force=True)
 
-        res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
-                        n_views_total=(len(dets.views) if dets is not None else None), workers=workers,
-                        on_fit=export, meanwhile=save_dets)
-        files = {n: dict(fr.files) for n, fr in res.fits.items()}
-        res.save(cal_path, force=True)
+        try:
+            res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
+                            n_views_total=(len(dets.views) if dets is not None else None), workers=workers,
+                            on_fit=export, meanwhile=save_dets)
+            for fr in res.fits.values():
+                res.warnings.extend(fr.extra.pop("export_errors", []))
+            files = {n: dict(fr.files) for n, fr in res.fits.items()}
+            res.save(cal_path, force=True)
+        except BaseException:
+            # a run that fails (or is interrupted) leaves no part of its results
+            for p in new:
+                p.unlink(missing_ok=True)
+            if new_dir and out.is_dir() and not any(out.iterdir()):
+                out.rmdir()
+            raise
         partial = bool(res.data_summary["rejected"]) or len(res.fits) < len(names)
         if json_out:
             print_json({"out": str(out), "recommended": res.recommended, "comparison": res.comparison,
