@@ -89,6 +89,20 @@ def _run(i: int) -> Any:
     return fn(items[i])
 
 
+@contextlib.contextmanager
+def _task(fn: Callable, items: Sequence) -> Iterator[None]:
+    """``(fn, items)`` as the task forked workers inherit, one OpenCV thread meanwhile; the
+    previous task is put back after (a fork_map inside a worker's task leaves that worker's
+    own task in place)."""
+    global _TASK
+    previous, _TASK = _TASK, (fn, items)
+    try:
+        with one_opencv_thread():
+            yield
+    finally:
+        _TASK = previous
+
+
 def _isolated(indices) -> dict:
     """Run each ``_TASK`` item of ``indices`` in a fresh one-worker pool: ``{i: result or WorkerDied}``."""
     out = {}
@@ -118,35 +132,27 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
     gives a :class:`WorkerDied` in its place (not retried in this process, which it would
     take down too).
     """
-    global _TASK
     items = list(items)
     if workers < 2 or len(items) < 2 or not can_fork():
         return None
-    previous = _TASK  # a fork_map inside a worker's task must leave the worker's own task in place
-    with one_opencv_thread():
-        _TASK = (fn, items)
+    with _task(fn, items):
+        pool = fork_pool(min(workers, len(items)))
+        out: dict = {}
         try:
-            pool = fork_pool(min(workers, len(items)))
-            out: dict = {}
-            try:
-                pending = [pool.submit(_run, i) for i in range(len(items))]
-                if meanwhile is not None:
-                    meanwhile()
-                for i, f in enumerate(pending):
-                    try:
-                        out[i] = f.result()
-                    except BrokenProcessPool:
-                        pass
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
-            lost = [i for i in range(len(items)) if i not in out]
-            if lost:
-                out.update(_isolated(lost))
-            if len(out) < len(items):
-                return None
-            return [out[i] for i in range(len(items))]
+            pending = [pool.submit(_run, i) for i in range(len(items))]
+            if meanwhile is not None:
+                meanwhile()
+            for i, f in enumerate(pending):
+                try:
+                    out[i] = f.result()
+                except BrokenProcessPool:
+                    pass
         finally:
-            _TASK = previous
+            pool.shutdown(wait=True, cancel_futures=True)
+        lost = [i for i in range(len(items)) if i not in out]
+        if lost:
+            out.update(_isolated(lost))
+    return [out[i] for i in range(len(items))] if len(out) == len(items) else None
 
 
 def run_isolated(fn: Callable[[Any], Any], items: Sequence) -> list | None:
@@ -154,15 +160,9 @@ def run_isolated(fn: Callable[[Any], Any], items: Sequence) -> list | None:
     that kills its process gives a :class:`WorkerDied` instead of taking this process down.
     For redoing work after a worker died; ``None`` where forking is not safe (see
     :func:`can_fork`)."""
-    global _TASK
     items = list(items)
     if not can_fork():
         return None
-    previous = _TASK
-    with one_opencv_thread():
-        _TASK = (fn, items)
-        try:
-            out = _isolated(range(len(items)))
-        finally:
-            _TASK = previous
+    with _task(fn, items):
+        out = _isolated(range(len(items)))
     return [out[i] for i in range(len(items))] if len(out) == len(items) else None

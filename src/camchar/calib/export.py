@@ -72,6 +72,11 @@ IMAGECAL_STEP_PX = 8.0
 POLY1_KEY = "imagecal_poly1"
 
 
+def _poly1_name(name: str) -> str:
+    """File of the first-order imagecal written beside a central model's third-order one."""
+    return f"{name}.poly1.imagecal.txt"
+
+
 def _plan(name, model, formats):
     """``[(key, format, file name, write options)]`` for every file of one model."""
     from camchar.calib.formats import FORMATS_FOR_MODEL, output_name
@@ -84,7 +89,7 @@ def _plan(name, model, formats):
         if fmt == "imagecal" and not isinstance(model, PolyAngle):
             kw = {"step_px": IMAGECAL_STEP_PX}
             plan.append(("imagecal", fmt, output_name(name, fmt), {"order": 3, **kw}))
-            plan.append((POLY1_KEY, fmt, f"{name}.poly1.imagecal.txt", {"order": 1, **kw}))
+            plan.append((POLY1_KEY, fmt, _poly1_name(name), {"order": 1, **kw}))
         else:
             plan.append((fmt, fmt, output_name(name, fmt), {}))
     return plan
@@ -114,12 +119,13 @@ def export_targets(names, formats=None) -> list[str]:
     """
     from camchar.calib.formats import output_name
 
+    formats = _formats(formats)
     out = []
     for name in names:
-        for fmt in _formats(formats):
+        for fmt in formats:
             out.append(output_name(name, fmt))
             if fmt == "imagecal" and not re.fullmatch(r"poly\d+", name):  # polynomials: written exactly
-                out.append(f"{name}.poly1.imagecal.txt")
+                out.append(_poly1_name(name))
     return out
 
 

@@ -203,8 +203,8 @@ def fit_inverse_model(model: PinholeBrown, step_px: int = 12) -> dict:
             "grid_points": int(ok.sum())}
 
 
-def _start_cost(model, poses, data) -> float:
-    r = model.project(transform_points(poses, data.view, data.object_points)) - data.pixels
+def _start_cost(model, points_cam, pixels) -> float:
+    r = model.project(points_cam) - pixels
     return float(np.sum(r * r)) if np.all(np.isfinite(r)) else np.inf
 
 
@@ -254,7 +254,8 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
         # Zhang's linear radial estimate, where it brings the start closer (fewer LM steps)
         k1, k2 = radial_start(K, poses, data)
         trial = PinholeBrown((w, h), fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2], k1=k1, k2=k2)
-        if _start_cost(trial, poses, data) < _start_cost(model, poses, data):
+        pc = transform_points(poses, data.view, data.object_points)
+        if _start_cost(trial, pc, data.pixels) < _start_cost(model, pc, data.pixels):
             model = trial
     else:
         model = initial
