@@ -83,8 +83,9 @@ def camchar_cmd(folder: Path, out: Path, extra=()):
 
 def library_stages(paths, out: Path):
     """The CLI's pipeline as library calls (two worker processes, as the CLI), timed per stage."""
-    from camchar.calib.calibrate import calibrate
+    from camchar.calib.calibrate import assemble, fit_model, prepare
     from camchar.calib.export import export_fit
+    from camchar.parallel import fork_map
     from camchar.calib.inputs import from_detections
     from camchar.calib.names import parse_models
     from camchar.detect import detect_images, save_detections
@@ -94,9 +95,17 @@ def library_stages(paths, out: Path):
     t["detect (2 worker processes)"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     data, rejected = from_detections(dets, str(paths[0].parent))
-    res = calibrate(data, parse_models(MODELS), rejected=rejected, n_views_total=len(dets.views), workers=2,
-                    on_fit=lambda fr: export_fit(fr, out),
-                    meanwhile=lambda: save_detections(out / "detections.json", dets, force=True))
+    prep = prepare(data, parse_models(MODELS), rejected=rejected, n_views_total=len(dets.views))
+
+    def fit_and_export(name):
+        fr, warning = fit_model(prep, name)
+        if fr is not None:
+            export_fit(fr, out)
+        return fr, warning
+
+    got = fork_map(fit_and_export, prep.models, 2,
+                   lambda: save_detections(out / "detections.json", dets, force=True))
+    res = assemble(prep, dict(zip(prep.models, got)))
     t["fits + diagnostics + cross-validation + model files (2 worker processes)"] = time.perf_counter() - t1
     t2 = time.perf_counter()
     res.save(out / "calibration.json", force=True)

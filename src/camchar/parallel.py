@@ -9,9 +9,8 @@ before a fork. Elsewhere the callers fall back to threads or to serial work.
 
 Examples
 --------
->>> out = fork_map(lambda x: x * x, [1, 2, 3], workers=2)
->>> out is None or out == [1, 4, 9]
-True
+>>> fork_map(lambda x: x * x, [1, 2, 3], workers=2)
+[1, 4, 9]
 """
 
 from __future__ import annotations
@@ -120,21 +119,23 @@ def _isolated(indices) -> dict:
 
 
 def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
-             meanwhile: Callable[[], None] | None = None) -> list | None:
-    """``[fn(x) for x in items]`` computed in forked workers, in order.
+             meanwhile: Callable[[], None] | None = None) -> list:
+    """``[fn(x) for x in items]``, computed in forked workers where that pays and is safe, in order.
 
     ``fn`` may be any callable (a closure too): the workers inherit it with the process, and
-    only the results travel back (they must pickle). ``meanwhile`` runs in this process while
-    the workers work. Returns ``None``, having done nothing, when there is too little work to
-    share or forking is not safe here (see :func:`can_fork`); the caller then does the work
-    itself. A worker that dies takes its pool down: the items left unfinished are then tried
-    again one by one, each in a process of its own, and an item whose process dies again
-    gives a :class:`WorkerDied` in its place (not retried in this process, which it would
-    take down too).
+    only the results travel back (they must pickle). ``meanwhile`` runs once in this process:
+    while the workers work, or before the items when they are done here. The items are done
+    here, one after the other, when there is too little work to share, ``workers < 2`` or
+    forking is not safe (see :func:`can_fork`). A worker that dies takes its pool down: the
+    items left unfinished are then tried again one by one, each in a process of its own, and an
+    item whose process dies again gives a :class:`WorkerDied` in its place (not retried in this
+    process, which it would take down too).
     """
     items = list(items)
     if workers < 2 or len(items) < 2 or not can_fork():
-        return None
+        if meanwhile is not None:
+            meanwhile()
+        return [fn(x) for x in items]
     with _task(fn, items):
         pool = fork_pool(min(workers, len(items)))
         out: dict = {}
@@ -152,7 +153,8 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
         lost = [i for i in range(len(items)) if i not in out]
         if lost:
             out.update(_isolated(lost))
-    return [out[i] for i in range(len(items))] if len(out) == len(items) else None
+    # where forking stopped being possible mid-way (_isolated could not fork), the rest is done here
+    return [out[i] if i in out else fn(items[i]) for i in range(len(items))]
 
 
 def run_isolated(fn: Callable[[Any], Any], items: Sequence) -> list | None:

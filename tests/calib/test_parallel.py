@@ -38,15 +38,14 @@ for p in sorted(d1.iterdir()):
     strip = lambda t: [l for l in t.splitlines() if not any(w in l.lower() for w in ("created", "date", "written 20"))]
     assert strip(t1) == strip(t2), p.name
 assert serial.fits["heikkila"].imagecal_approximation == forked.fits["heikkila"].imagecal_approximation
-# on_fit runs where the model was fitted and its changes come back; meanwhile runs once, here
+# fork_map: work done where it was computed, in order; meanwhile runs once, here; serial fallback
 import os
+from camchar.parallel import fork_map
 for workers in (1, 2):
     calls = []
-    def on_fit(fr):
-        fr.extra["pid"] = os.getpid()
-    r = calibrate(data, models, workers=workers, cross_validate=False, on_fit=on_fit,
-                  meanwhile=lambda: calls.append(os.getpid()))
-    pids = {r.fits[n].extra["pid"] for n in models}
+    got = fork_map(lambda n: (n, os.getpid()), models, workers, lambda: calls.append(os.getpid()))
+    pids = {p for _, p in got}
+    assert [n for n, _ in got] == list(models)
     assert calls == [os.getpid()], calls
     assert (pids == {os.getpid()}) if workers == 1 else (os.getpid() not in pids), (workers, pids)
 print("ok", len(f1))

@@ -36,6 +36,7 @@ References
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from typing import Callable
 
 import cv2
@@ -51,7 +52,7 @@ from camchar.calib.names import ALL_MODELS, DEFAULT_MODELS, WIDE_MODELS, check_m
 from camchar.errors import InputError
 from camchar.parallel import WorkerDied, fork_map
 
-__all__ = ["calibrate", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "parse_models", "finish_fit",
+__all__ = ["calibrate", "prepare", "fit_model", "assemble", "Prepared", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "parse_models", "finish_fit",
            "screening_model"]
 
 #: Outlier threshold in robust sigmas (per coordinate; 5 sigma: ~4e-6 false drops per point).
@@ -224,38 +225,31 @@ def _screen_fit(name, heik: Fitted, opts, previous: Fitted | None = None) -> Fit
         return heik  # the screening model failed: fall back to Heikkilä's residuals
 
 
-def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
-              cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
-              on_model: Callable[[str], None] | None = None, workers: int = 1,
-              meanwhile: Callable[[], None] | None = None,
-              on_fit: Callable[[FitResult], None] | None = None) -> CalibrationResult:
-    """Fit every model in ``models`` to ``data`` and compare them.
+@dataclass
+class Prepared:
+    """What every model's fit starts from: the screened observations, Heikkilä's fit (the
+    start of every other model), the outliers dropped and the model set to fit.
 
-    Parameters
-    ----------
-    data : CalibData
-        Observations (``data.meta["board"]`` holds the board when known).
-    models : sequence of str
-        Names from :data:`FITS` or ``polyN``.
-    rejected : list of dict, optional
-        Views left out before this call (``{image, reason}``), carried into the summary.
-    on_model : callable, optional
-        Called with each model's name before the fits start.
-    workers : int
-        Worker processes for the fits after Heikkilä's (forked where that is safe, see
-        :mod:`camchar.parallel`; 1: in this process).
-    meanwhile : callable, optional
-        Run once in this process: while worker processes fit, or before the fits when they
-        run here.
-    on_fit : callable, optional
-        Called with each model's :class:`FitResult` where it was fitted (in its worker
-        process when ``workers > 1``: what it changes in the FitResult comes back with it),
-        e.g. to write the model's files (``camchar calibrate`` exports each model in its
-        worker, see :func:`camchar.calib.export.export_fit`).
+    Built by :func:`prepare`; each model is then fitted by :func:`fit_model` (independently:
+    in any order, in any process) and the results are put together by :func:`assemble`."""
 
-    Returns
-    -------
-    CalibrationResult
+    data: CalibData
+    heik: Fitted
+    heik_time_s: float
+    screen: str
+    scr: Fitted
+    outliers: list[dict]
+    rejected: list[dict]
+    n_views_total: int
+    models: list[str]
+    opts: dict
+    cross_validate: bool = True
+    notes: list[str] = field(default_factory=list)
+
+
+def prepare(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
+            cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None) -> Prepared:
+    """Screen the views, fit Heikkilä's model and drop the outliers: steps 1-3 of :func:`calibrate`.
 
     Raises
     ------
@@ -312,57 +306,95 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
     if not np.isfinite(cond) or cond > 1e16:
         raise InputError("degenerate geometry: the views do not determine the camera (all boards in one "
                          "plane or pose?)", src)
+    return Prepared(data, heik, heik_time, screen, scr, outliers, rejected, int(n_total), models, opts,
+                    cross_validate)
+
+
+def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
+    """Fit one model of ``prep.models`` and finish it (step 4-5 of :func:`calibrate`):
+    ``(FitResult, None)``, or ``(None, warning)`` when the model could not be fitted to these
+    data (its solver failed, or its library is missing)."""
+    t1 = time.perf_counter()
+    heik, scr = prep.heik, prep.scr
+    try:
+        if name == "heikkila":
+            fitted, t1 = heik, time.perf_counter() - prep.heik_time_s
+        elif name == prep.screen and scr is not heik:
+            fitted = scr  # the screening fit is this model's fit on the screened data
+        else:
+            fitted = _fitter(name)(heik.data, (heik.model, heik.poses), prep.opts)
+        return finish_fit(name, fitted, t1, prep.opts, prep.outliers, prep.cross_validate), None
+    except (InputError, ImportError) as e:
+        return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"
+    except (cv2.error, np.linalg.LinAlgError, ValueError, FloatingPointError) as e:
+        # a solver that fails on these data (OpenCV's, or a singular system): the model
+        # is left out and the others go on
+        return None, f"{name}: not fitted: {type(e).__name__}: {str(e).strip()[:300]}"
+
+
+#: What :func:`assemble` says of a model whose worker process died.
+WORKER_DIED = ("not fitted: its worker process died (a crash in a native library, or out of memory), "
+               "also when tried again alone")
+
+
+def assemble(prep: Prepared, fitted: dict) -> CalibrationResult:
+    """The run's :class:`CalibrationResult` from each model's :func:`fit_model` outcome
+    (``{name: (FitResult | None, warning | None)}``, or a :class:`~camchar.parallel.WorkerDied`):
+    the comparison table, the projection differences and the recommendation (step 6)."""
+    data = prep.heik.data
     res = CalibrationResult(data.image_size, data.meta.get("board"), {
-        "source": src or "", "n_views_total": int(n_total), "n_views_used": int(data.n_views),
-        "n_points_used": int(data.n_points), "rejected": rejected, "n_outliers": len(outliers),
-        "screening_model": screen,
+        "source": data.meta.get("source") or "", "n_views_total": prep.n_views_total,
+        "n_views_used": int(data.n_views), "n_points_used": int(data.n_points), "rejected": prep.rejected,
+        "n_outliers": len(prep.outliers), "screening_model": prep.screen,
     })
-    def one(name):
-        t1 = time.perf_counter()
-        try:
-            if name == "heikkila":
-                fitted, t1 = heik, time.perf_counter() - heik_time
-            elif name == screen and scr is not heik:
-                fitted = scr  # the screening fit is this model's fit on the screened data
-            else:
-                fitted = _fitter(name)(heik.data, (heik.model, heik.poses), opts)
-            fr = finish_fit(name, fitted, t1, opts, outliers, cross_validate)
-        except (InputError, ImportError) as e:
-            return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"
-        except (cv2.error, np.linalg.LinAlgError, ValueError, FloatingPointError) as e:
-            # a solver that fails on these data (OpenCV's, or a singular system): the model
-            # is left out and the others go on
-            return None, f"{name}: not fitted: {type(e).__name__}: {str(e).strip()[:300]}"
-        if on_fit is not None:
-            on_fit(fr)
-        return fr, None
-
-    for name in models:
-        if on_model:
-            on_model(name)
-    # the models are independent from here on: forked workers fit them side by side
-    ran = []
-
-    def meanwhile_once():
-        if meanwhile is not None and not ran:
-            ran.append(True)
-            meanwhile()
-
-    done = fork_map(one, models, workers, meanwhile_once) if workers > 1 else None
-    meanwhile_once()  # the fits run here: before them
-    for name, got in zip(models, done or [one(n) for n in models]):
-        fr, warning = ((None, f"{name}: not fitted: its worker process died (a crash in a native library, "
-                        "or out of memory), also when tried again alone") if isinstance(got, WorkerDied) else got)
+    for name in prep.models:
+        got = fitted.get(name)
+        fr, warning = (None, f"{name}: {WORKER_DIED}") if isinstance(got, WorkerDied) or got is None else got
         if fr is None:
             res.warnings.append(warning)
         else:
             res.fits[name] = fr
-    if outliers:
-        res.warnings.append(f"{len(outliers)} point(s) dropped as outliers (see each model's 'outliers')")
-    if len(rejected):
-        res.warnings.append(f"{len(rejected)} view(s) left out (see data.rejected)")
+    if prep.outliers:
+        res.warnings.append(f"{len(prep.outliers)} point(s) dropped as outliers (see each model's 'outliers')")
+    if prep.rejected:
+        res.warnings.append(f"{len(prep.rejected)} view(s) left out (see data.rejected)")
     _compare(res)
     return res
+
+
+def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
+              cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
+              workers: int = 1) -> CalibrationResult:
+    """Fit every model in ``models`` to ``data`` and compare them.
+
+    Parameters
+    ----------
+    data : CalibData
+        Observations (``data.meta["board"]`` holds the board when known).
+    models : sequence of str
+        Names from :data:`FITS` or ``polyN``.
+    rejected : list of dict, optional
+        Views left out before this call (``{image, reason}``), carried into the summary.
+    cross_validate : bool
+        Leave-views-out cross-validation of every model.
+    n_views_total : int, optional
+        Views offered in all (default: the views of ``data`` plus ``rejected``).
+    workers : int
+        Processes for the fits after Heikkilä's (forked where that is safe, see
+        :func:`camchar.parallel.fork_map`; 1: in this process).
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    InputError
+        Fewer than three usable views, or geometry from which nothing can be determined.
+    """
+    prep = prepare(data, models, rejected, cross_validate, n_views_total, opts)
+    outcomes = fork_map(lambda name: fit_model(prep, name), prep.models, workers)
+    return assemble(prep, dict(zip(prep.models, outcomes)))
 
 
 def _compare(res: CalibrationResult) -> None:

@@ -211,9 +211,8 @@ def export_models(result, out_dir, force: bool = False, formats=None, workers: i
 
     names = list(result.fits)
     # the models' files are independent: forked workers write them side by side
-    per_model = fork_map(one, names, workers) if workers > 1 else None
     written = {}
-    for name, got in zip(names, per_model or [one(n) for n in names]):
+    for name, got in zip(names, fork_map(one, names, workers)):
         if isinstance(got, WorkerDied):
             result.warnings.append(f"{name}: files not written: the worker process died (also when tried again alone)")
             written[name] = {}

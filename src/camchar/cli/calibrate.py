@@ -156,14 +156,18 @@ def register(app: typer.Typer) -> None:
         new = [p for p in targets if not p.exists()]  # removed again if the run fails
         new_dir = not out.exists()
         data, rejected, dets = _load(inputs, board, _parse_size(image_size), workers)
-        from camchar.calib.calibrate import calibrate
+        from camchar.calib.calibrate import assemble, fit_model, prepare
         from camchar.calib.export import export_fit
         from camchar.detect import save_detections
+        from camchar.parallel import fork_map
 
-        # Called only once the data have passed calibrate's checks (bad input writes nothing)
-        def export(fr):  # in the worker that made the fit, while the other models are fitted
+        def fit_and_export(name):  # in a worker: fit one model, then write its files
+            fr, warning = fit_model(prep, name)
+            if fr is None:
+                return fr, warning
             out.mkdir(parents=True, exist_ok=True)
             fr.extra["export_errors"] = export_fit(fr, out)[1]
+            return fr, warning
 
         def save_dets():
             if dets is not None:
@@ -171,9 +175,9 @@ def register(app: typer.Typer) -> None:
                 save_detections(det_path, dets, force=True)
 
         try:
-            res = calibrate(data, names, rejected=rejected, cross_validate=not no_cv,
-                            n_views_total=(len(dets.views) if dets is not None else None), workers=workers,
-                            on_fit=export, meanwhile=save_dets)
+            prep = prepare(data, names, rejected=rejected, cross_validate=not no_cv,
+                           n_views_total=(len(dets.views) if dets is not None else None))
+            res = assemble(prep, dict(zip(prep.models, fork_map(fit_and_export, prep.models, workers, save_dets))))
             for fr in res.fits.values():
                 res.warnings.extend(fr.extra.pop("export_errors", []))
             files = {n: dict(fr.files) for n, fr in res.fits.items()}
