@@ -67,8 +67,10 @@ def test_cli_on_csv_writes_calibration_and_model_files(tmp_path, data):
             assert (out / fn).is_file()
     assert (out / "poly3.imagecal.txt").is_file() and (out / "heikkila.poly1.imagecal.txt").is_file()
     ap = h["imagecal_approximation"]
-    assert [a["order"] for a in ap] == [3, 1] and ap[0]["rms_px"] < ap[1]["rms_px"]
-    assert "imagecal approximation heikkila: order 3 max" in r.output
+    assert ap[0]["order"] in (3, 5, 7, 9) and ap[1]["order"] == 1 and ap[0]["rms_px"] < ap[1]["rms_px"]
+    # the lowest order that holds the model to the target over the covered image
+    assert ap[0]["covered_rms_px"] <= ap[0]["target_px"] or ap[0]["order"] == 9
+    assert f"imagecal approximation heikkila: order {ap[0]['order']} max" in r.output
     # no overwrite without --force, then --force works
     r2 = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila", "--no-cv"])
     assert r2.exit_code == 2 and "--force" in r2.output

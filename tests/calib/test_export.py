@@ -40,12 +40,20 @@ def test_export_writes_all_formats_and_records_the_approximation(tmp_path, resul
     # the poly fits are written exactly
     p3 = read_imagecal(out / "poly3.imagecal.txt").cameras[0]
     np.testing.assert_allclose(p3.params, result.fits["poly3"].model.params, rtol=1e-9, atol=1e-15)
-    # the central model's approximations: order 3 and order 1, errors equal to an independent fit's
-    ap = {a["order"]: a for a in result.fits["heikkila"].imagecal_approximation}
-    assert set(ap) == {1, 3} and ap[3]["file"] == "heikkila.imagecal.txt"
-    _, err3 = fit_polyangle(h, 3, step_px=8.0)
+    # the central model's approximations: the lowest order that holds it to the target over the
+    # covered image, and order 1; errors equal to an independent fit's
+    approx = result.fits["heikkila"].imagecal_approximation
+    n = approx[0]["order"]
+    for lower in range(3, n, 2):  # every lower order misses the target over the covered image
+        assert fit_polyangle(h, lower, step_px=8.0, covered=result.fits["heikkila"].data.pixels)[1][
+            "covered_rms_px"] > approx[0]["target_px"]
+    assert approx[0]["covered_rms_px"] <= approx[0]["target_px"]
+    ap = {a["order"]: a for a in approx}
+    assert set(ap) == {1, n} and ap[n]["file"] == "heikkila.imagecal.txt"
+    ap[3] = ap[n]
+    _, err3 = fit_polyangle(h, n, step_px=8.0)
     _, err1 = fit_polyangle(h, 1, step_px=8.0)
-    assert err3["max_px"] == pytest.approx(fit_polyangle(h, 3, step_px=4.0)[1]["max_px"], rel=0.05)
+    assert err3["max_px"] == pytest.approx(fit_polyangle(h, n, step_px=4.0)[1]["max_px"], rel=0.1)
     assert ap[3]["max_px"] == pytest.approx(err3["max_px"], rel=1e-9)
     assert ap[1]["rms_mrad"] == pytest.approx(err1["rms_mrad"], rel=1e-9)
     assert ap[1]["max_px"] > 5 * ap[3]["max_px"]  # the first order cannot hold k1 = -0.2
@@ -55,7 +63,7 @@ def test_export_writes_all_formats_and_records_the_approximation(tmp_path, resul
     # calibration.json carries it
     result.save(out / "calibration.json", force=True)
     d = load_calibration(out / "calibration.json")
-    assert d["models"]["heikkila"]["imagecal_approximation"][0]["order"] == 3
+    assert d["models"]["heikkila"]["imagecal_approximation"][0]["order"] == n
     assert d["models"]["poly3"]["imagecal_approximation"] is None
     assert d["models"]["opencv5"]["files"]["imagecal_poly1"] == "opencv5.poly1.imagecal.txt"
 

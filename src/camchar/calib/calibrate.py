@@ -35,6 +35,7 @@ References
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -48,12 +49,13 @@ from camchar.calib.heikkila1997 import Fitted, calibrate_heikkila1997, closed_fo
 from camchar.calib.inputs import screen_views
 from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
 from camchar.calib.result import CalibrationResult, FitResult
-from camchar.calib.names import ALL_MODELS, DEFAULT_MODELS, WIDE_MODELS, check_model_name, parse_models
+from camchar.calib.names import ALL_MODELS, DEFAULT_MODELS, check_model_name, parse_models
+from camchar.calib.validity import CANNOT_REPRESENT, model_validity
 from camchar.errors import InputError
 from camchar.parallel import WorkerDied, fork_map
 
-__all__ = ["calibrate", "prepare", "fit_model", "assemble", "Prepared", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "parse_models", "finish_fit",
-           "screening_model"]
+__all__ = ["calibrate", "prepare", "fit_model", "follow_up_models", "assemble", "selection_lines", "Prepared", "FITS", "DEFAULT_MODELS",
+           "ALL_MODELS", "parse_models", "finish_fit", "screening_model", "lens_is_wide", "radial_structure_px"]
 
 #: Outlier threshold in robust sigmas (per coordinate; 5 sigma: ~4e-6 false drops per point).
 OUTLIER_K = 5.0
@@ -171,6 +173,9 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None, 
         warns.append("the normal matrix is singular: some parameters are not determined by these data")
     cv, nf = _cross_validate(name, fitted, opts) if cross_validate else (None, 0)
     extra = dict(fitted.extra)
+    extra["validity"] = model_validity(fitted.model, fitted.data.pixels)
+    if not extra["validity"]["valid"]:
+        warns.insert(0, f"{CANNOT_REPRESENT}: " + "; ".join(extra["validity"]["reasons"]))
     if fitted.kind == "angle":
         extra["ifov_rad_per_px"] = {"azimuth": float(fitted.model.params[0]),
                                     "inclination": float(fitted.model.params[fitted.model.n_terms + 1])}
@@ -186,35 +191,137 @@ def _summary_row(fr: FitResult) -> dict:
         cx, cy = m.origin
     else:
         fx, fy, cx, cy = (float(v) for v in m.params[:4])
-    return {"model": fr.name, "lens_model": m.name, "n_params": int(fr.free.sum()),
+    valid = fr.extra.get("validity", {}).get("valid", True)
+    return {"model": fr.name, "lens_model": m.name, "n_params": int(fr.free.sum()), "valid": bool(valid),
+            "invalid_reason": None if valid else "; ".join(fr.extra["validity"]["reasons"]),
             "rms_per_point_px": fr.rms_per_point_px, "rms_per_coordinate_px": fr.rms_per_coordinate_px,
             "rms_angle_rad": fr.rms_angle_rad, "cv_rms_px": fr.cv_rms_px,
             "fx": float(fx), "fy": float(fy), "cx": float(cx), "cy": float(cy),
             "fov_deg": m.field_of_view_deg(), "max_diff_px": {}, "max_diff_observed_px": {}}
 
 
+def _score(fr: FitResult) -> float:
+    return fr.cv_rms_px if fr.cv_rms_px is not None else fr.rms_per_point_px
+
+
+def _valid(fr: FitResult) -> bool:
+    return bool(fr.extra.get("validity", {}).get("valid", True))
+
+
 def _recommend(fits: dict[str, FitResult]) -> dict | None:
+    """Among the valid models within 5 % of the best score, the one with fewest parameters."""
     if not fits:
         return None
-    score = {n: (f.cv_rms_px if f.cv_rms_px is not None else f.rms_per_point_px) for n, f in fits.items()}
+    ok = {n: f for n, f in fits.items() if _valid(f)}
+    pool = ok or fits
+    score = {n: _score(f) for n, f in pool.items()}
     best = min(score.values())
-    # Among models within 5 % of the best, the one with fewest parameters.
     near = [n for n, s in score.items() if s <= 1.05 * best]
-    pick = min(near, key=lambda n: (fits[n].free.sum(), score[n]))
-    what = "cross-validated" if fits[pick].cv_rms_px is not None else "fitted"
-    return {"model": pick, "reason": f"{pick} has the lowest {what} RMS ({score[pick]:.3f} px per point) "
-            f"among models within 5 % of the best, with the fewest parameters ({int(fits[pick].free.sum())})"}
+    pick = min(near, key=lambda n: (pool[n].free.sum(), score[n]))
+    what = "cross-validated" if pool[pick].cv_rms_px is not None else "fitted"
+    out = {"model": pick, "reason": f"{pick} has the lowest {what} RMS ({score[pick]:.3f} px per point) "
+           f"among models within 5 % of the best, with the fewest parameters ({int(pool[pick].free.sum())})"}
+    left = sorted(set(fits) - set(ok))
+    if left:
+        out["reason"] += f"; not considered ({CANNOT_REPRESENT}): {', '.join(left)}"
+        out["disqualified"] = {n: fits[n].extra["validity"]["reasons"] for n in left}
+    if not ok:
+        out["reason"] = f"no model can represent this lens; {pick} fits best: " + out["reason"]
+    return out
 
 
-def screening_model(models) -> str:
-    """The model whose residuals decide the outliers: ``fisheye`` for wide-angle requests, else ``heikkila``.
+#: A lens is wide when its field of view (diagonal, Heikkilä's fit) exceeds this, or the
+#: observed rays reach half of it from the axis.
+WIDE_FOV_DEG = 100.0
+
+#: Radial structure in Heikkilä's residuals that makes a lens "wide" whatever its field of
+#: view: the radial residual explained by an odd polynomial of the radius, RMS in pixels, and
+#: as a fraction of the residual's RMS per coordinate.
+RADIAL_STRUCTURE_PX = 0.15
+RADIAL_STRUCTURE_FRACTION = 0.5
+
+
+def radial_structure_px(model, pixels: np.ndarray, residuals_px: np.ndarray) -> float:
+    """RMS (px) of the part of the radial residuals explained by an odd polynomial of the radius.
+
+    A model that holds the lens leaves residuals without radial structure (noise only); a
+    pinhole-distortion model of a fisheye leaves a smooth radial pattern that no pose absorbs.
 
     Examples
     --------
-    >>> screening_model(["heikkila", "poly3"]), screening_model(["heikkila", "mrcal-splined"])
+    >>> import numpy as np
+    >>> from camchar.calib import PinholeBrown
+    >>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=319.5, cy=239.5)
+    >>> px = np.random.default_rng(0).uniform([0, 0], [640, 480], (400, 2))
+    >>> d = px - [319.5, 239.5]
+    >>> rho = np.linalg.norm(d, axis=1, keepdims=True) / 400
+    >>> round(radial_structure_px(cam, px, d / np.linalg.norm(d, axis=1, keepdims=True) * 2 * rho**3), 1)
+    0.6
+    >>> radial_structure_px(cam, px, np.random.default_rng(1).normal(0, 0.2, (400, 2))) < 0.05
+    True
+    """
+    c = np.asarray(model.project(np.array([[0.0, 0.0, 1.0]])), float).reshape(2)
+    if not np.all(np.isfinite(c)):
+        return 0.0
+    d = np.asarray(pixels, float) - c
+    r = np.linalg.norm(d, axis=1)
+    ok = r > 1.0
+    if ok.sum() < 10:
+        return 0.0
+    rho = r[ok] / np.hypot(*model.image_size) * 2
+    e = np.sum(np.asarray(residuals_px, float)[ok] * d[ok], axis=1) / r[ok]
+    A = np.stack([rho, rho**3, rho**5, rho**7], axis=1)
+    coef, *_ = np.linalg.lstsq(A, e, rcond=None)
+    return float(np.sqrt(np.mean((A @ coef) ** 2)))
+
+
+def lens_is_wide(heik: Fitted) -> tuple[bool, str]:
+    """Whether Heikkilä's first fit shows a wide-angle lens, and why.
+
+    Wide: a diagonal field of view beyond :data:`WIDE_FOV_DEG` (or none: the pinhole model
+    folds over), observed rays more than half of it from the axis, or radial structure in the
+    residuals (:func:`radial_structure_px`) that the pinhole-distortion model cannot take up.
+    """
+    fov = heik.model.field_of_view_deg()["diagonal"]
+    rays = heik.model.unproject(heik.data.pixels)
+    theta = np.degrees(np.arccos(np.clip(rays[:, 2] / np.linalg.norm(rays, axis=1), -1, 1)))
+    reach = float(np.nanmax(theta)) if np.isfinite(theta).any() else float("nan")
+    if not np.isfinite(fov):
+        return True, "Heikkilä's pinhole model has no field of view over the whole image (it folds over)"
+    if fov > WIDE_FOV_DEG:
+        return True, f"field of view {fov:.0f} deg diagonal (beyond {WIDE_FOV_DEG:.0f} deg)"
+    if np.isfinite(reach) and 2 * reach > WIDE_FOV_DEG:
+        return True, f"observed rays reach {reach:.0f} deg from the axis"
+    rpx, _ = _residuals(heik)
+    s = radial_structure_px(heik.model, heik.data.pixels, rpx)
+    rms = float(np.sqrt(np.mean(rpx**2) / 2))
+    if s > RADIAL_STRUCTURE_PX and s > RADIAL_STRUCTURE_FRACTION * rms:
+        return True, (f"Heikkilä's residuals have radial structure ({s:.2f} px RMS of {rms:.2f} px per coordinate): "
+                      "the lens is not the pinhole-distortion kind")
+    return False, f"field of view {fov:.0f} deg diagonal, no radial structure in the residuals"
+
+
+#: Models added to the default set for a wide lens (the polynomial orders continue by
+#: :func:`follow_up_models` while cross-validation keeps improving).
+WIDE_ADDED = ("fisheye", "poly5", "poly7")
+
+#: The polynomial order chosen: the lowest whose cross-validated RMS is within this factor of
+#: the best order's.
+POLY_ORDER_TOLERANCE = 1.03
+
+
+def screening_model(wide: bool) -> str:
+    """The model whose residuals decide the outliers: ``fisheye`` for a wide lens, else ``heikkila``.
+
+    Decided by the data (:func:`lens_is_wide`), not by the models requested, so the same
+    points are dropped whatever ``--models`` says.
+
+    Examples
+    --------
+    >>> screening_model(False), screening_model(True)
     ('heikkila', 'fisheye')
     """
-    return "fisheye" if any(m in WIDE_MODELS for m in models) else "heikkila"
+    return "fisheye" if wide else "heikkila"
 
 
 def _screen_fit(name, heik: Fitted, opts, previous: Fitted | None = None) -> Fitted:
@@ -244,12 +351,19 @@ class Prepared:
     models: list[str]
     opts: dict
     cross_validate: bool = True
-    notes: list[str] = field(default_factory=list)
+    auto: bool = False
+    wide: bool = False
+    selection: dict = field(default_factory=dict)
 
 
-def prepare(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
-            cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None) -> Prepared:
+def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
+            cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
+            auto: bool | None = None) -> Prepared:
     """Screen the views, fit Heikkilä's model and drop the outliers: steps 1-3 of :func:`calibrate`.
+
+    ``models=None`` (or ``auto=True``) lets the data choose the model set: the defaults, and for
+    a wide lens (:func:`lens_is_wide`) the fisheye model and polynomial angle models of higher
+    order (:data:`WIDE_ADDED`, continued by :func:`follow_up_models`).
 
     Raises
     ------
@@ -266,9 +380,11 @@ def prepare(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None 
         why = "; ".join(f"{r['image']}: {r['reason']}" for r in rejected[:5])
         raise InputError(f"only {data.n_views} usable view(s); calibration needs at least 3"
                          + (f" (left out: {why})" if why else ""), src)
-    models = list(models)
+    auto = models is None if auto is None else auto
+    models = list(DEFAULT_MODELS if models is None else models)
     for n in models:
         _fitter(n)
+    data, blunders = _drop_impossible(data)
     t0 = time.perf_counter()
     try:
         start = closed_form_start(data)
@@ -279,11 +395,12 @@ def prepare(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None 
     if not np.all(np.isfinite(heik.model.params)):
         raise InputError("degenerate geometry: the fit did not converge", src)
     # Robust screening: points far beyond the residual spread of a screening fit - Heikkilä's,
-    # or for a wide-angle request OpenCV's fisheye model (a pinhole fit of a fisheye lens would
-    # drop the informative edge points as outliers).
-    screen = screening_model(models)
+    # or for a wide lens the fisheye model (a pinhole fit of a fisheye lens would drop the
+    # informative edge points as outliers).
+    wide, why = lens_is_wide(heik)
+    screen = screening_model(wide)
     scr = heik if screen == "heikkila" else _screen_fit(screen, heik, opts)
-    outliers = []
+    outliers = list(blunders)
     for _ in range(2):
         rpx, _ = _residuals(scr)
         bad, sigma, norm = _robust_outliers(rpx)
@@ -306,8 +423,61 @@ def prepare(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None 
     if not np.isfinite(cond) or cond > 1e16:
         raise InputError("degenerate geometry: the views do not determine the camera (all boards in one "
                          "plane or pose?)", src)
-    return Prepared(data, heik, heik_time, screen, scr, outliers, rejected, int(n_total), models, opts,
-                    cross_validate)
+    added = [m for m in WIDE_ADDED if m not in models] if (auto and wide) else []
+    selection = {"auto": bool(auto), "wide": bool(wide), "why": why, "screening_model": screen, "added": added}
+    return Prepared(data, heik, heik_time, screen, scr, outliers, rejected, int(n_total), models + added, opts,
+                    cross_validate, bool(auto), bool(wide), selection)
+
+
+def follow_up_models(prep: Prepared, outcomes: dict) -> list[str]:
+    """Models to fit after the first round: the next polynomial order, for a wide lens of an
+    automatic run, while the last order's cross-validated RMS beat the one before by more than
+    :data:`POLY_ORDER_TOLERANCE` (up to order 9).
+
+    ``outcomes``: ``{name: (FitResult | None, warning)}`` of everything fitted so far."""
+    if not (prep.auto and prep.wide):
+        return []
+    cv = _poly_cv(outcomes)
+    if not cv:
+        return []
+    top = max(cv)
+    below = max((o for o in cv if o < top), default=None)
+    if top >= 9 or below is None or f"poly{top + 2}" in outcomes:
+        return []
+    return [f"poly{top + 2}"] if cv[top] * POLY_ORDER_TOLERANCE < cv[below] else []
+
+
+def _poly_cv(outcomes: dict) -> dict[int, float]:
+    """``{order: score}`` of the polynomial fits of order 3 and above (cross-validated RMS, else fitted)."""
+    out = {}
+    for name, got in outcomes.items():
+        fr = got[0] if isinstance(got, tuple) else None
+        if fr is None or not re.fullmatch(r"poly\d+", name) or int(name[4:]) < 3:
+            continue
+        if not fr.extra.get("validity", {}).get("valid", True):
+            continue
+        out[int(name[4:])] = fr.cv_rms_px if fr.cv_rms_px is not None else fr.rms_per_point_px
+    return out
+
+
+#: Margin (px) beyond the image border within which an observation is still possible.
+IMAGE_MARGIN_PX = 2.0
+
+
+def _drop_impossible(data: CalibData) -> tuple[CalibData, list[dict]]:
+    """Observations that no camera could make (non-finite, or outside the image): gross
+    blunders of a detector or a hand-edited file, dropped before anything is fitted to them."""
+    w, h = data.image_size
+    px = data.pixels
+    m = IMAGE_MARGIN_PX
+    ok = np.all(np.isfinite(px), axis=1) & (px[:, 0] >= -0.5 - m) & (px[:, 0] <= w - 0.5 + m) & \
+        (px[:, 1] >= -0.5 - m) & (px[:, 1] <= h - 0.5 + m)
+    if ok.all():
+        return data, []
+    out = [{"view": data.view_names[data.view[i]], "point": int(data.point[i]), "residual_px": float("nan"),
+            "reason": f"observed at ({px[i, 0]:.6g}, {px[i, 1]:.6g}), outside the {w}x{h} image"}
+           for i in np.flatnonzero(~ok)]
+    return data.select(ok), out
 
 
 def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
@@ -322,7 +492,9 @@ def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
         elif name == prep.screen and scr is not heik:
             fitted = scr  # the screening fit is this model's fit on the screened data
         else:
-            fitted = _fitter(name)(heik.data, (heik.model, heik.poses), prep.opts)
+            # seeded by the screening fit: Heikkilä's, or for a wide lens the fisheye model's,
+            # whose rays are much closer to any other wide model's optimum
+            fitted = _fitter(name)(heik.data, (scr.model, scr.poses), prep.opts)
         return finish_fit(name, fitted, t1, prep.opts, prep.outliers, prep.cross_validate), None
     except (InputError, ImportError) as e:
         return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"
@@ -330,6 +502,43 @@ def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
         # a solver that fails on these data (OpenCV's, or a singular system): the model
         # is left out and the others go on
         return None, f"{name}: not fitted: {type(e).__name__}: {str(e).strip()[:300]}"
+
+
+def _selection(prep: Prepared, outcomes: dict) -> dict:
+    """What the data chose: wide or not and why, the models added, the polynomial order."""
+    sel = dict(prep.selection)
+    sel["added"] = [*sel.get("added", []), *(n for n in outcomes if n not in prep.models)]
+    cv = _poly_cv(outcomes)
+    if cv and sel.get("wide"):
+        best = min(cv.values())
+        chosen = min(o for o, v in cv.items() if v <= POLY_ORDER_TOLERANCE * best)
+        sel["poly_order"] = {"chosen": chosen, "score_px": {str(o): cv[o] for o in sorted(cv)},
+                             "rule": f"the lowest order within {100 * (POLY_ORDER_TOLERANCE - 1):.0f} % of the best "
+                                     "cross-validated RMS"}
+    return sel
+
+
+def selection_lines(selection: dict) -> list[str]:
+    """Human lines saying which models the data added and why (for summaries).
+
+    Examples
+    --------
+    >>> selection_lines({"auto": True, "wide": True, "why": "field of view 150 deg diagonal",
+    ...                  "screening_model": "fisheye", "added": ["fisheye", "poly5"],
+    ...                  "poly_order": {"chosen": 5, "rule": "the lowest order within 3 %"}})
+    ['wide lens (field of view 150 deg diagonal): added fisheye, poly5; outliers screened with fisheye', 'polynomial order 5 chosen: the lowest order within 3 %']
+    """
+    if not selection:
+        return []
+    lines = []
+    if selection.get("wide"):
+        added = selection.get("added") or []
+        what = f"added {', '.join(added)}" if added else "no models added (--models given)"
+        lines.append(f"wide lens ({selection['why']}): {what}; outliers screened with {selection['screening_model']}")
+    if selection.get("poly_order"):
+        po = selection["poly_order"]
+        lines.append(f"polynomial order {po['chosen']} chosen: {po['rule']}")
+    return lines
 
 
 #: What :func:`assemble` says of a model whose worker process died.
@@ -346,8 +555,9 @@ def assemble(prep: Prepared, fitted: dict) -> CalibrationResult:
         "source": data.meta.get("source") or "", "n_views_total": prep.n_views_total,
         "n_views_used": int(data.n_views), "n_points_used": int(data.n_points), "rejected": prep.rejected,
         "n_outliers": len(prep.outliers), "screening_model": prep.screen,
+        "model_selection": _selection(prep, fitted),
     })
-    for name in prep.models:
+    for name in [*prep.models, *(n for n in fitted if n not in prep.models)]:
         got = fitted.get(name)
         fr, warning = (None, f"{name}: {WORKER_DIED}") if isinstance(got, WorkerDied) or got is None else got
         if fr is None:
@@ -362,17 +572,17 @@ def assemble(prep: Prepared, fitted: dict) -> CalibrationResult:
     return res
 
 
-def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | None = None,
+def calibrate(data: CalibData, models=None, rejected: list[dict] | None = None,
               cross_validate: bool = True, n_views_total: int | None = None, opts: dict | None = None,
-              workers: int = 1) -> CalibrationResult:
+              workers: int = 1, auto: bool | None = None) -> CalibrationResult:
     """Fit every model in ``models`` to ``data`` and compare them.
 
     Parameters
     ----------
     data : CalibData
         Observations (``data.meta["board"]`` holds the board when known).
-    models : sequence of str
-        Names from :data:`FITS` or ``polyN``.
+    models : sequence of str, optional
+        Names from :data:`FITS` or ``polyN``; ``None``: chosen from the data (see :func:`prepare`).
     rejected : list of dict, optional
         Views left out before this call (``{image, reason}``), carried into the summary.
     cross_validate : bool
@@ -382,6 +592,8 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
     workers : int
         Processes for the fits after Heikkilä's (forked where that is safe, see
         :func:`camchar.parallel.fork_map`; 1: in this process).
+    auto : bool, optional
+        Add models the data call for to ``models`` (default: only when ``models`` is None).
 
     Returns
     -------
@@ -392,9 +604,13 @@ def calibrate(data: CalibData, models=DEFAULT_MODELS, rejected: list[dict] | Non
     InputError
         Fewer than three usable views, or geometry from which nothing can be determined.
     """
-    prep = prepare(data, models, rejected, cross_validate, n_views_total, opts)
-    outcomes = fork_map(lambda name: fit_model(prep, name), prep.models, workers)
-    return assemble(prep, dict(zip(prep.models, outcomes)))
+    prep = prepare(data, models, rejected, cross_validate, n_views_total, opts, auto)
+    outcomes: dict = {}
+    todo = list(prep.models)
+    while todo:
+        outcomes.update(zip(todo, fork_map(lambda name: fit_model(prep, name), todo, workers)))
+        todo = follow_up_models(prep, outcomes)
+    return assemble(prep, outcomes)
 
 
 def _compare(res: CalibrationResult) -> None:
@@ -409,8 +625,8 @@ def _compare(res: CalibrationResult) -> None:
                 rows[x]["max_diff_px"][y] = d["max_px"]
                 rows[x]["max_diff_observed_px"][y] = d["max_observed_px"]
     res.comparison = list(rows.values())
-    _poly_systematic(res)
     res.recommended = _recommend(res.fits)
+    _poly_systematic(res)
 
 
 #: A polynomial model whose estimated systematic error exceeds this gets a warning (issue 3's 0.3 px).
@@ -418,23 +634,23 @@ POLY_SYSTEMATIC_WARN_PX = 0.3
 
 
 def _poly_systematic(res: CalibrationResult) -> None:
-    """Estimate each polynomial fit's systematic error against a pixel-residual reference model
-    (Heikkilä's when fitted, else the pixel model with the lowest RMS).
+    """Estimate each polynomial fit's systematic error against the best model (the recommended
+    one: valid, and the fewest parameters among the lowest cross-validated RMS).
 
     Two figures: the RMS per point beyond the reference's (``sqrt(rms^2 - rms_ref^2)``: the
     reference's residual stands for the noise floor) and the RMS projection difference of the
     rays from the reference's over the observed cells (mrcal-style, a rotation fitted; at close
     range it also holds what the board poses absorbed, so it can exceed the first figure). Above
-    :data:`POLY_SYSTEMATIC_WARN_PX` a warning suggests a higher order.
+    :data:`POLY_SYSTEMATIC_WARN_PX` a warning suggests a higher order. Nothing is said of a
+    polynomial that is itself the reference, or that cannot represent the lens (it says so).
     """
-    pix = {n: f for n, f in res.fits.items() if f.kind == "pixel"}
-    if not pix:
+    ref = (res.recommended or {}).get("model")
+    if ref not in res.fits or not _valid(res.fits[ref]):
         return
-    ref = "heikkila" if "heikkila" in pix else min(pix, key=lambda n: pix[n].rms_per_point_px)
-    r0 = pix[ref].rms_per_point_px
+    r0 = res.fits[ref].rms_per_point_px
     diffs = {(d["a"], d["b"]): d for d in res.model_diff}
     for name, fr in res.fits.items():
-        if fr.kind != "angle":
+        if fr.kind != "angle" or name == ref or not _valid(fr):
             continue
         excess = float(np.sqrt(max(fr.rms_per_point_px**2 - r0**2, 0.0)))
         d = diffs.get((name, ref)) or diffs.get((ref, name)) or {}
@@ -448,5 +664,5 @@ def _poly_systematic(res: CalibrationResult) -> None:
             fr.warnings.append(
                 f"systematic error of the order-{order} polynomial about {worst:.2f} px (RMS per point "
                 f"{excess:.2f} px beyond {ref}'s residual; {dr if dr is not None else float('nan'):.2f} px RMS "
-                f"from {ref} over the observed image): this order does not hold the lens's field; "
-                f"fit --order {order + 2} (or higher)")
+                f"from {ref}, the best model, over the observed image): this order does not hold the lens's "
+                f"field; fit --order {min(order + 2, 9)} (or higher)")

@@ -29,7 +29,7 @@ import numpy as np
 
 from camchar.calib.geometry import kabsch_rotation, rotation_matrix
 
-__all__ = ["observability_warnings", "projection_diff", "corner_coverage", "board_tilts_deg"]
+__all__ = ["observability_warnings", "projection_diff", "corner_coverage", "covered_cells", "board_tilts_deg"]
 
 
 def board_tilts_deg(poses: np.ndarray) -> np.ndarray:
@@ -82,7 +82,16 @@ def observability_warnings(model, poses, data, cov, corr, min_tilt_deg: float = 
     return out
 
 
-def _occupied(q, observed, image_size, cells=10):
+def covered_cells(q: np.ndarray, observed: np.ndarray, image_size, cells: int = 10) -> np.ndarray:
+    """``(M,)`` bool: whether each pixel of ``q`` lies in a cell of a ``cells`` x ``cells``
+    image grid that holds an ``observed`` pixel (the part of the image the views covered).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> covered_cells(np.array([[5.0, 5.0], [95.0, 95.0]]), np.array([[1.0, 2.0]]), (100, 100)).tolist()
+    [True, False]
+    """
     w, h = image_size
 
     def cell(p):
@@ -131,7 +140,7 @@ def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.n
     if ok.sum() < 3:
         return {"max_px": nan, "rms_px": nan, "max_observed_px": nan, "rms_observed_px": nan,
                 "rotation_deg": nan, "valid": int(ok.sum())}
-    inside = _occupied(q, observed, a.image_size) if observed is not None and len(observed) else np.ones(len(q), bool)
+    inside = covered_cells(q, observed, a.image_size) if observed is not None and len(observed) else np.ones(len(q), bool)
     fit_on = ok & inside if (ok & inside).sum() >= 3 else ok
     R = kabsch_rotation(ra[fit_on], rb[fit_on]) if rotate else np.eye(3)
     qb = b.project(ra[ok] @ R.T)

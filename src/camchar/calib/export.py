@@ -4,10 +4,12 @@ Per model ``<name>`` (e.g. ``heikkila``, ``poly3``, ``opencv5``) :func:`export_m
 where the model can be expressed in the format:
 
 * ``<name>.imagecal.txt`` - Mfitvid image calibration. Polynomial angle models are written
-  exactly (any order); every other central model is approximated by a third-order angle
-  polynomial fitted to the rays of a dense pixel grid, and also by a first-order one (the
+  exactly (any order); every other central model is approximated by an angle polynomial
+  fitted to the rays of a dense pixel grid, of the lowest odd order (3 to 9,
+  :func:`imagecal_order`) that holds the model to :data:`IMAGECAL_TARGET_PX` RMS over the
+  image the views covered (or the best order 9 reaches), and also by a first-order one (the
   study's "angle per pixel") in ``<name>.poly1.imagecal.txt``. The approximation error (max
-  and RMS, pixels and mrad) goes into each file's header, into
+  and RMS, pixels and mrad, whole image and covered image) goes into each file's header, into
   ``result.fits[name].imagecal_approximation`` (so ``calibration.json`` carries it) and into
   the ``camchar calibrate`` summary.
 * ``<name>.opencv.yaml`` - OpenCV FileStorage (``camera_matrix``, ``distortion_coefficients``).
@@ -22,9 +24,6 @@ References
 ----------
 - Hobbs, S. E. (2003). Target position and trajectory measurements by videogrammetry.
   Cranfield College of Aeronautics Report 208 (Mfitvid image calibration).
-- camchar issue 3 ("the central models by sampling rays over the image and fitting a
-  third-order (and first-order) angle polynomial, with the approximation error written in the
-  header comment and the summary").
 
 Examples
 --------
@@ -44,8 +43,8 @@ Examples
 ['imagecal', 'imagecal_poly1', 'mrcal', 'opencv', 'ros']
 >>> files["poly3"]
 {'imagecal': 'poly3.imagecal.txt'}
->>> [a["order"] for a in res.fits["heikkila"].imagecal_approximation]
-[3, 1]
+>>> [a["order"] for a in res.fits["heikkila"].imagecal_approximation]   # order 7 holds it to 0.1 px
+[7, 1]
 >>> res.fits["poly3"].imagecal_approximation is None   # written exactly
 True
 """
@@ -59,7 +58,8 @@ from camchar.calib.polyangle import PolyAngle
 from camchar.io.atomic import check_writable
 from camchar.parallel import WorkerDied, fork_map
 
-__all__ = ["export_models", "export_fit", "export_targets", "EXPORT_FORMATS", "POLY1_KEY", "approximation_lines"]
+__all__ = ["export_models", "export_fit", "export_targets", "imagecal_order", "EXPORT_FORMATS", "POLY1_KEY",
+           "IMAGECAL_TARGET_PX", "approximation_lines"]
 
 #: Formats written per model, in this order (``json`` is left out: calibration.json has the models).
 EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
@@ -67,6 +67,13 @@ EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
 #: Grid spacing (px) of the rays an imagecal approximation is fitted to and checked on (the grid
 #: includes the last row and column, so the image corners are always checked).
 IMAGECAL_STEP_PX = 8.0
+
+#: The imagecal of a central model holds it to this RMS (px) over the covered image, when an
+#: order of :data:`IMAGECAL_ORDERS` can.
+IMAGECAL_TARGET_PX = 0.1
+
+#: The orders tried, lowest first (Mfitvid's polynomials are odd in practice: the lens is).
+IMAGECAL_ORDERS = (3, 5, 7, 9)
 
 #: Key (in the returned dict and in ``files``) of the first-order imagecal of a central model.
 POLY1_KEY = "imagecal_poly1"
@@ -77,7 +84,37 @@ def _poly1_name(name: str) -> str:
     return f"{name}.poly1.imagecal.txt"
 
 
-def _plan(name, model, formats):
+def imagecal_order(model, covered=None, target_px: float = IMAGECAL_TARGET_PX,
+                   orders=IMAGECAL_ORDERS, step_px: float = IMAGECAL_STEP_PX) -> tuple[int, dict]:
+    """The lowest order of ``orders`` whose angle polynomial holds ``model`` to ``target_px``
+    RMS over the covered image (``covered``: observed pixels; default the whole image), else
+    the order that comes closest; with its approximation error (see
+    :func:`camchar.calib.formats.imagecal.fit_polyangle`) and ``target_px``.
+
+    Examples
+    --------
+    >>> from camchar.calib import OpenCVFisheye
+    >>> fish = OpenCVFisheye((1000, 750), fx=480.0, fy=480.0, cx=499.5, cy=374.5, k1=0.02, k2=-0.005)
+    >>> round(fish.field_of_view_deg()["diagonal"])
+    146
+    >>> order, err = imagecal_order(fish)
+    >>> order, round(err["rms_px"], 3)
+    (7, 0.038)
+    """
+    from camchar.calib.formats.imagecal import fit_polyangle
+
+    best = None
+    for order in orders:
+        _, err = fit_polyangle(model, order=order, step_px=step_px, covered=covered)
+        rms = err.get("covered_rms_px", err["rms_px"])
+        if best is None or rms < best[1].get("covered_rms_px", best[1]["rms_px"]):
+            best = (order, err)
+        if rms <= target_px:
+            return order, {**err, "target_px": target_px}
+    return best[0], {**best[1], "target_px": target_px}
+
+
+def _plan(name, model, formats, covered=None):
     """``[(key, format, file name, write options)]`` for every file of one model."""
     from camchar.calib.formats import FORMATS_FOR_MODEL, output_name
 
@@ -87,8 +124,9 @@ def _plan(name, model, formats):
         if fmt not in can:
             continue
         if fmt == "imagecal" and not isinstance(model, PolyAngle):
-            kw = {"step_px": IMAGECAL_STEP_PX}
-            plan.append(("imagecal", fmt, output_name(name, fmt), {"order": 3, **kw}))
+            kw = {"step_px": IMAGECAL_STEP_PX, "covered": covered}
+            order, _ = imagecal_order(model, covered)
+            plan.append(("imagecal", fmt, output_name(name, fmt), {"order": order, **kw}))
             plan.append((POLY1_KEY, fmt, _poly1_name(name), {"order": 1, **kw}))
         else:
             plan.append((fmt, fmt, output_name(name, fmt), {}))
@@ -148,7 +186,7 @@ def export_fit(fit, out_dir, formats=None) -> tuple[dict[str, str], list[str]]:
 
     out = Path(out_dir)
     written, errors, approx = {}, [], []
-    for key, fmt, fn, kw in _plan(fit.name, fit.model, _formats(formats)):
+    for key, fmt, fn, kw in _plan(fit.name, fit.model, _formats(formats), fit.data.pixels):
         try:
             info = write_model(out / fn, fit.model, fmt, force=True, **kw)
         except Exception as e:  # noqa: BLE001 - one failing format must not lose the others
@@ -159,7 +197,9 @@ def export_fit(fit, out_dir, formats=None) -> tuple[dict[str, str], list[str]]:
             if a and a.get("n_samples"):
                 approx.append({"order": int(a["order"]), "file": fn, "n_samples": int(a["n_samples"]),
                                "max_px": float(a["max_px"]), "rms_px": float(a["rms_px"]),
-                               "max_mrad": float(a["max_mrad"]), "rms_mrad": float(a["rms_mrad"])})
+                               "max_mrad": float(a["max_mrad"]), "rms_mrad": float(a["rms_mrad"]),
+                               **{k: float(a[k]) for k in ("covered_rms_px", "covered_max_px") if k in a},
+                               "target_px": IMAGECAL_TARGET_PX if key == "imagecal" else None})
     if approx:
         fit.imagecal_approximation = approx
     return written, errors
@@ -201,7 +241,7 @@ def export_models(result, out_dir, force: bool = False, formats=None, workers: i
     out = Path(out_dir)
     formats = _formats(formats)
     for name, fr in result.fits.items():
-        for _, _, fn, _ in _plan(name, fr.model, formats):
+        for _, _, fn, _ in _plan(name, fr.model, formats, fr.data.pixels):
             check_writable(out / fn, force)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -232,18 +272,24 @@ def approximation_lines(result) -> list[str]:
 
     Examples
     --------
-    >>> class F: imagecal_approximation = [{"order": 3, "max_px": 0.91, "rms_px": 0.2, "max_mrad": 1.1,
-    ...                                     "rms_mrad": 0.12}]
-    >>> class R: fits = {"heikkila": F()}
+    >>> class F: imagecal_approximation = [{"order": 5, "max_px": 0.91, "rms_px": 0.2, "max_mrad": 1.1,
+    ...                                     "rms_mrad": 0.12, "covered_rms_px": 0.08, "target_px": 0.1}]
+    >>> class R: fits = {"fisheye": F()}
     >>> approximation_lines(R())
-    ['heikkila: order 3 max 0.91 px / 1.1 mrad, RMS 0.2 px / 0.12 mrad']
+    ['fisheye: order 5 max 0.91 px / 1.1 mrad, RMS 0.2 px / 0.12 mrad (covered image 0.08 px RMS: holds the 0.1 px target)']
     """
     out = []
     for name, fr in result.fits.items():
         ap = getattr(fr, "imagecal_approximation", None)
         if not ap:
             continue
-        parts = [f"order {a['order']} max {a['max_px']:.3g} px / {a['max_mrad']:.3g} mrad, "
-                 f"RMS {a['rms_px']:.3g} px / {a['rms_mrad']:.3g} mrad" for a in ap]
+        parts = []
+        for a in ap:
+            t = (f"order {a['order']} max {a['max_px']:.3g} px / {a['max_mrad']:.3g} mrad, "
+                 f"RMS {a['rms_px']:.3g} px / {a['rms_mrad']:.3g} mrad")
+            if a.get("target_px") and "covered_rms_px" in a:
+                held = "holds" if a["covered_rms_px"] <= a["target_px"] else "misses"
+                t += f" (covered image {a['covered_rms_px']:.3g} px RMS: {held} the {a['target_px']:g} px target)"
+            parts.append(t)
         out.append(f"{name}: " + "; ".join(parts))
     return out

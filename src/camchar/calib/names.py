@@ -17,14 +17,13 @@ import re
 
 from camchar.errors import InputError
 
-__all__ = ["DEFAULT_MODELS", "ALL_MODELS", "WIDE_MODELS", "check_model_name", "parse_models"]
+__all__ = ["DEFAULT_MODELS", "ALL_MODELS", "check_model_name", "parse_models"]
 
+#: The models of a run without ``--models``; a wide lens adds more (see
+#: :func:`camchar.calib.calibrate.prepare`).
 DEFAULT_MODELS = ("heikkila", "poly1", "poly3", "opencv5")
 #: Every named model (the keys of :data:`camchar.calib.calibrate.FITS`); ``polyN`` besides.
 ALL_MODELS = ("heikkila", "poly1", "poly3", "opencv5", "opencv8", "fisheye", "mrcal-opencv8", "mrcal-splined")
-#: Models that mean "a wide-angle lens": when one is requested, outliers are screened with
-#: the fisheye model instead of Heikkilä's pinhole.
-WIDE_MODELS = ("fisheye", "mrcal-splined")
 
 
 def check_model_name(name: str) -> str:

@@ -53,9 +53,9 @@ class Format:
     can_express: Callable[[CameraModel], bool]
 
 
-def _w_imagecal(path, model, force=False, order=3, title=None, step_px=4.0, **_):
+def _w_imagecal(path, model, force=False, order=3, title=None, step_px=4.0, covered=None, **_):
     models = model if isinstance(model, (list, tuple)) else [model]
-    cal = imagecal.imagecal_from_models(models, order=order, title=title, step_px=step_px)
+    cal = imagecal.imagecal_from_models(models, order=order, title=title, step_px=step_px, covered=covered)
     imagecal.write_imagecal(path, cal, force=force)
     return {"path": str(path), "format": "imagecal", "approximation": cal.approximation}
 

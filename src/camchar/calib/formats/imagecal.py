@@ -265,7 +265,7 @@ def write_imagecal(path, cal: ImagecalFile, force: bool = False) -> Path:
 
 
 # --- polynomial approximation of any central model --------------------------------------
-def _ray_angle(a, b):
+def ray_angle(a, b):
     """Angle between rays, accurate near zero (atan2 of cross and dot products)."""
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
 
@@ -273,7 +273,7 @@ def _ray_angle(a, b):
 _RAY_CACHE: dict = {}
 
 
-def _grid_rays(model: CameraModel, step_px: float):
+def grid_rays(model: CameraModel, step_px: float):
     """Pixels of a grid every ``step_px`` over the image (valid rays only), their rays, and
     the angle one pixel spans there (geometric mean of the x and y steps).
 
@@ -288,15 +288,16 @@ def _grid_rays(model: CameraModel, step_px: float):
         rays = model.unproject(px)
         ok = np.all(np.isfinite(rays), axis=1) & (rays[:, 2] > 1e-6)
         px, rays = px[ok], rays[ok]
-        ax = _ray_angle(model.unproject(px + [1.0, 0.0]), rays)
-        ay = _ray_angle(model.unproject(px + [0.0, 1.0]), rays)
+        ax = ray_angle(model.unproject(px + [1.0, 0.0]), rays)
+        ay = ray_angle(model.unproject(px + [0.0, 1.0]), rays)
         while len(_RAY_CACHE) >= 4:
             _RAY_CACHE.pop(next(iter(_RAY_CACHE)))
         _RAY_CACHE[key] = (px, rays, np.sqrt(ax * ay))
     return _RAY_CACHE[key]
 
 
-def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> tuple[PolyAngle, dict]:
+def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0,
+                  covered: np.ndarray | None = None) -> tuple[PolyAngle, dict]:
     """Least-squares angle polynomial of ``order`` approximating a central camera model.
 
     Rays of a dense pixel grid (every ``step_px`` pixels over the whole image) are turned
@@ -311,13 +312,17 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
         Total degree (1 = angle per pixel, 3 = Mfitvid's usual cubic).
     step_px : float
         Grid spacing.
+    covered : (N, 2) ndarray, optional
+        Observed pixels of the calibration: the error is also given over the grid points in
+        the cells of a 10 x 10 image grid that hold observations (the image the views covered).
 
     Returns
     -------
     poly : PolyAngle
     error : dict
         ``order``, ``n_terms``, ``n_samples``, ``max_px``, ``rms_px`` (reprojection of the
-        polynomial's rays through ``model``), ``max_mrad``, ``rms_mrad`` (angle between rays).
+        polynomial's rays through ``model``), ``max_mrad``, ``rms_mrad`` (angle between rays);
+        with ``covered``, also ``covered_max_px`` and ``covered_rms_px``.
 
     References
     ----------
@@ -343,7 +348,7 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
     origin = np.asarray(model.project(np.array([0.0, 0.0, 1.0])), dtype=float)
     if not np.all(np.isfinite(origin)):
         raise InputError(f"{model.name}: the optical axis does not reach the image; cannot fit an angle polynomial")
-    px, rays, pixel_angle = _grid_rays(model, step_px)
+    px, rays, pixel_angle = grid_rays(model, step_px)
     nt = n_monomials(order)
     if px.shape[0] < 3 * nt:
         raise InputError(f"{model.name}: too few valid rays ({px.shape[0]}) to fit {nt} terms")
@@ -358,7 +363,7 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
     az, el = sol[:, 0] / fac, sol[:, 1] / fac
     poly = PolyAngle((w, h), az, el, origin=tuple(origin), meta={"approximates": model.name})
     pr = poly.unproject(px)
-    dang = _ray_angle(pr, rays)
+    dang = ray_angle(pr, rays)
     # Pixel equivalent: angle error over the local angular size of a pixel (robust where the
     # model's own projection folds over outside its fitted domain).
     dpx = dang / pixel_angle
@@ -367,6 +372,13 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0) -> t
         "max_px": float(np.nanmax(dpx)), "rms_px": float(np.sqrt(np.nanmean(dpx**2))),
         "max_mrad": float(dang.max() * 1e3), "rms_mrad": float(np.sqrt(np.mean(dang**2)) * 1e3),
     }
+    if covered is not None and len(covered):
+        from camchar.calib.diagnostics import covered_cells
+
+        inside = covered_cells(px, np.asarray(covered, float), model.image_size) & np.isfinite(dpx)
+        if inside.any():
+            err["covered_max_px"] = float(dpx[inside].max())
+            err["covered_rms_px"] = float(np.sqrt(np.mean(dpx[inside] ** 2)))
     return poly, err
 
 
@@ -386,6 +398,8 @@ def _header(title: str, cams: list[PolyAngle], approx: list[dict]) -> list[str]:
             lines.append(
                 f"# camera {k + 1}: order-{e['order']} fit to {e['n_samples']} rays of {e.get('source_model', 'the model')}: "
                 f"max {e['max_px']:.3g} px / {e['max_mrad']:.3g} mrad, RMS {e['rms_px']:.3g} px / {e['rms_mrad']:.3g} mrad"
+                + (f"; over the covered image RMS {e['covered_rms_px']:.3g} px, max {e['covered_max_px']:.3g} px"
+                   if "covered_rms_px" in e else "")
             )
     if len(lines) > HEADER_LINES:  # keep the study's 10-line header: merge the error lines
         extra = lines[HEADER_LINES - 1 :]
@@ -395,7 +409,8 @@ def _header(title: str, cams: list[PolyAngle], approx: list[dict]) -> list[str]:
     return lines
 
 
-def imagecal_from_models(models, order: int = 3, title: str | None = None, step_px: float = 4.0) -> ImagecalFile:
+def imagecal_from_models(models, order: int = 3, title: str | None = None, step_px: float = 4.0,
+                         covered: np.ndarray | None = None) -> ImagecalFile:
     """An :class:`ImagecalFile` for one or more camera models.
 
     Polynomial models are written as they are; any other central model is approximated by
@@ -410,7 +425,7 @@ def imagecal_from_models(models, order: int = 3, title: str | None = None, step_
             cams.append(m)
             approx.append({})
         else:
-            p, e = fit_polyangle(m, order=order, step_px=step_px)
+            p, e = fit_polyangle(m, order=order, step_px=step_px, covered=covered)
             e["source_model"] = m.name
             cams.append(p)
             approx.append(e)
