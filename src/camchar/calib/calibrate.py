@@ -60,6 +60,9 @@ __all__ = ["calibrate", "prepare", "fit_model", "follow_up_models", "assemble", 
 #: Outlier threshold in robust sigmas (per coordinate; 5 sigma: ~4e-6 false drops per point).
 OUTLIER_K = 5.0
 
+#: Screening rounds at most (refit, then every point judged again by the new fit).
+SCREEN_ROUNDS = 4
+
 
 def _fit_heikkila(data, start, opts):
     return calibrate_heikkila1997(data, start=opts.get("closed_form"))
@@ -114,12 +117,6 @@ def _residuals(fitted: Fitted, data: CalibData | None = None, poses=None):
         dang = np.stack([-r[:, 0] / np.cos(ang_o[:, 1] - r[:, 1]), -r[:, 1]], axis=-1)
         return angle_residuals_to_px(fitted.model, data.pixels, dang), r
     return r, None
-
-
-def _robust_outliers(res_px: np.ndarray, k: float = OUTLIER_K):
-    sigma = 1.4826 * np.median(np.abs(res_px))
-    norm = np.linalg.norm(res_px, axis=1)
-    return norm > k * max(sigma, 1e-6), sigma, norm
 
 
 def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
@@ -400,24 +397,27 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
     wide, why = lens_is_wide(heik)
     screen = screening_model(wide)
     scr = heik if screen == "heikkila" else _screen_fit(screen, heik, opts)
-    outliers = list(blunders)
-    for _ in range(2):
-        rpx, _ = _residuals(scr)
-        bad, sigma, norm = _robust_outliers(rpx)
-        if not bad.any():
+    full = data
+    bad = np.zeros(full.n_points, bool)
+    # The outliers are decided afresh on all points after each refit: a gross blunder drags the
+    # first fit, so points near it look bad at first and come back once it is gone.
+    for _ in range(SCREEN_ROUNDS):
+        rpx, _ = _residuals(scr, full)  # views keep their indices: the poses fit all points
+        norm = np.linalg.norm(rpx, axis=1)
+        sigma = 1.4826 * np.median(np.abs(rpx[~bad]))
+        now = ~np.isfinite(norm) | (norm > OUTLIER_K * max(sigma, 1e-6))
+        if np.array_equal(now, bad):
             break
-        d = scr.data
-        for i in np.flatnonzero(bad):
-            outliers.append({"view": d.view_names[d.view[i]], "point": int(d.point[i]),
-                             "residual_px": float(norm[i]),
-                             "reason": f"residual {norm[i]:.2f} px > {OUTLIER_K:g} x robust sigma {sigma:.3f} px "
-                                       f"(median absolute residual) in the {screen} screening fit"})
-        keep = ~bad
-        data = data.select(keep)
+        bad = now
+        data = full.select(~bad)
         start = (start[0], heik.poses, start[2])
         opts["closed_form"] = start
         heik = calibrate_heikkila1997(data, start=start, initial=heik.model)
         scr = heik if screen == "heikkila" else _screen_fit(screen, heik, opts, scr)
+    outliers = list(blunders) + [
+        {"view": full.view_names[full.view[i]], "point": int(full.point[i]), "residual_px": float(norm[i]),
+         "reason": f"residual {norm[i]:.2f} px > {OUTLIER_K:g} x robust sigma {sigma:.3f} px "
+                   f"(median absolute residual) in the {screen} screening fit"} for i in np.flatnonzero(bad)]
     heik_time = time.perf_counter() - t0
     _, _, cond = covariance(heik.model, heik.poses, heik.data, "pixel", heik.free)
     if not np.isfinite(cond) or cond > 1e16:
@@ -659,10 +659,13 @@ def _poly_systematic(res: CalibrationResult) -> None:
         fr.extra["systematic_px"] = {"reference": ref, "excess_rms_per_point_px": excess,
                                      "rms_diff_observed_px": dr, "warn_above_px": POLY_SYSTEMATIC_WARN_PX}
         worst = max(excess, dr or 0.0)
-        if worst > POLY_SYSTEMATIC_WARN_PX:
+        # The residual excess is the honest figure; the projection difference alone also moves
+        # where the views leave the model free, so it does not raise a warning by itself.
+        if excess > POLY_SYSTEMATIC_WARN_PX / 2 and worst > POLY_SYSTEMATIC_WARN_PX:
             order = fr.model.order
+            advice = f"fit --order {order + 2} (or higher)" if order < 9 else "no polynomial order up to 9 holds it"
             fr.warnings.append(
                 f"systematic error of the order-{order} polynomial about {worst:.2f} px (RMS per point "
                 f"{excess:.2f} px beyond {ref}'s residual; {dr if dr is not None else float('nan'):.2f} px RMS "
-                f"from {ref}, the best model, over the observed image): this order does not hold the lens's "
-                f"field; fit --order {min(order + 2, 9)} (or higher)")
+                f"from {ref}, the recommended model, over the observed image): this order does not hold the "
+                f"lens's field; {advice}")

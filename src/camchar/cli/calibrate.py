@@ -150,13 +150,15 @@ def register(app: typer.Typer) -> None:
         from camchar.calib.export import export_targets
 
         # every file this run may write is checked before any is written
-        targets = [cal_path, det_path] + [out / fn for fn in export_targets(names)]
+        auto = models is None  # the data choose the model set (a wide lens adds models)
+        maybe = names + (["fisheye", "poly5", "poly7", "poly9"] if auto else [])
+        targets = [cal_path, det_path] + [out / fn for fn in export_targets(list(dict.fromkeys(maybe)))]
         for path in targets:
             check_writable(path, force)
         new = [p for p in targets if not p.exists()]  # removed again if the run fails
         new_dir = not out.exists()
         data, rejected, dets = _load(inputs, board, _parse_size(image_size), workers)
-        from camchar.calib.calibrate import assemble, fit_model, prepare
+        from camchar.calib.calibrate import assemble, fit_model, follow_up_models, prepare
         from camchar.calib.export import export_fit
         from camchar.detect import save_detections
         from camchar.parallel import fork_map
@@ -176,8 +178,13 @@ def register(app: typer.Typer) -> None:
 
         try:
             prep = prepare(data, names, rejected=rejected, cross_validate=not no_cv,
-                           n_views_total=(len(dets.views) if dets is not None else None))
-            res = assemble(prep, dict(zip(prep.models, fork_map(fit_and_export, prep.models, workers, save_dets))))
+                           n_views_total=(len(dets.views) if dets is not None else None), auto=auto)
+            outcomes = dict(zip(prep.models, fork_map(fit_and_export, prep.models, workers, save_dets)))
+            todo = follow_up_models(prep, outcomes)
+            while todo:
+                outcomes.update(zip(todo, fork_map(fit_and_export, todo, workers)))
+                todo = follow_up_models(prep, outcomes)
+            res = assemble(prep, outcomes)
             for fr in res.fits.values():
                 res.warnings.extend(fr.extra.pop("export_errors", []))
             files = {n: dict(fr.files) for n, fr in res.fits.items()}
@@ -189,10 +196,11 @@ def register(app: typer.Typer) -> None:
             if new_dir and out.is_dir() and not any(out.iterdir()):
                 out.rmdir()
             raise
-        partial = bool(res.data_summary["rejected"]) or len(res.fits) < len(names)
+        partial = bool(res.data_summary["rejected"]) or len(res.fits) < len(outcomes)
         if json_out:
             print_json({"out": str(out), "recommended": res.recommended, "comparison": res.comparison,
                         "data": {k: v for k, v in res.data_summary.items()}, "warnings": res.warnings,
+                        "model_selection": res.data_summary.get("model_selection"),
                         "files": files,
                         "imagecal_approximation": {n: f.imagecal_approximation for n, f in res.fits.items()
                                                    if f.imagecal_approximation}})
@@ -206,7 +214,12 @@ def _print_summary(res, out: Path) -> None:
         return  # everything below is informational
     from rich.table import Table
 
+    from camchar.calib.calibrate import selection_lines
+    from camchar.calib.validity import CANNOT_REPRESENT
+
     d = res.data_summary
+    for line in selection_lines(d.get("model_selection") or {}):
+        info(line)
     info(f"{d['n_views_used']} of {d['n_views_total']} views, {d['n_points_used']} points, "
          f"{d['n_outliers']} outliers dropped")
     t = Table(show_header=True, header_style="bold")
@@ -218,6 +231,10 @@ def _print_summary(res, out: Path) -> None:
 
     for r in res.comparison:
         fov = r["fov_deg"]
+        if not r.get("valid", True):  # its numbers mean nothing: say so instead of showing them
+            t.add_row(r["model"], fmt(r["rms_per_point_px"]), fmt(r["rms_per_coordinate_px"]), fmt(r["cv_rms_px"]),
+                      "[red]" + CANNOT_REPRESENT + "[/]", "", "", "", "")
+            continue
         t.add_row(r["model"], fmt(r["rms_per_point_px"]), fmt(r["rms_per_coordinate_px"]), fmt(r["cv_rms_px"]),
                   fmt(r["fx"], 1), fmt(r["fy"], 1), fmt(r["cx"], 1), fmt(r["cy"], 1),
                   f"{fov['horizontal']:.1f}/{fov['vertical']:.1f}/{fov['diagonal']:.1f}")
