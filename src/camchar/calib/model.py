@@ -172,13 +172,35 @@ class CameraModel(ABC):
         return np.stack([cc.ravel(), rr.ravel()], axis=-1)
 
     def field_of_view_deg(self) -> dict[str, float]:
-        """Horizontal, vertical and diagonal field of view (degrees) through the image edges."""
+        """Horizontal, vertical and diagonal field of view (degrees) through the image edges.
+
+        Where the model has no ray at an edge or corner (a circular fisheye image, whose
+        corners lie outside the image circle, or a model that folds over inside the image),
+        the field reaches to the outermost pixel on that line with a ray, the angle from the
+        axis still increasing.
+        """
         w, h = self.image_size
         cx, cy = (w - 1) / 2, (h - 1) / 2
+        c = np.array([cx, cy])
+        axis = self.unproject(c[None])[0]
+
+        def reach(p):
+            p = np.asarray(p, float)
+            r = self.unproject(p[None])[0]
+            if np.all(np.isfinite(r)):
+                return r
+            t = np.linspace(0.0, 1.0, 257)[1:]
+            rays = self.unproject(c + t[:, None] * (p - c))
+            ok = np.all(np.isfinite(rays), axis=1)
+            with np.errstate(invalid="ignore"):
+                theta = np.arccos(np.clip(rays @ axis, -1, 1))
+                rising = np.r_[True, np.diff(theta) > 0]
+            good = np.cumprod(ok & rising).astype(bool)
+            return rays[np.flatnonzero(good)[-1]] if good.any() else np.full(3, np.nan)
 
         def angle(p, q):
-            r = self.unproject(np.array([p, q], dtype=float))
-            return float(np.degrees(np.arccos(np.clip(np.dot(r[0], r[1]), -1, 1))))
+            a, b = reach(p), reach(q)
+            return float(np.degrees(np.arccos(np.clip(np.dot(a, b), -1, 1))))
 
         return {
             "horizontal": angle([-0.5, cy], [w - 0.5, cy]),
