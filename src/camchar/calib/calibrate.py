@@ -43,7 +43,7 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from camchar.calib.bundle import CalibData, covariance, evaluate, fit_poses, refit_subsets
+from camchar.calib.bundle import CalibData, covariance, evaluate, fit_bundle, fit_poses, refit_subsets
 from camchar.calib.diagnostics import observability_warnings, projection_diff
 from camchar.calib.heikkila1997 import Fitted, calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
@@ -321,12 +321,17 @@ def screening_model(wide: bool) -> str:
     return "fisheye" if wide else "heikkila"
 
 
-def _screen_fit(name, heik: Fitted, opts, previous: Fitted | None = None) -> Fitted:
-    start = (heik.model, heik.poses) if previous is None else (previous.model, heik.poses)
+def _screen_fit(name, heik: Fitted, opts) -> Fitted:
     try:
-        return _fitter(name)(heik.data, start, opts)
-    except InputError:
+        return _fitter(name)(heik.data, (heik.model, heik.poses), opts)
+    except (InputError, cv2.error, np.linalg.LinAlgError, ValueError):
         return heik  # the screening model failed: fall back to Heikkilä's residuals
+
+
+def _refit(fitted: Fitted, data: CalibData) -> Fitted:
+    """``fitted``'s model refitted to ``data`` (fewer points), warm from its optimum."""
+    model, poses, info = fit_bundle(fitted.model, fitted.poses, data, fitted.kind, fitted.free)
+    return Fitted(model, poses, data, fitted.kind, fitted.free, {**fitted.extra, "solver": info})
 
 
 @dataclass
@@ -410,10 +415,13 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
             break
         bad = now
         data = full.select(~bad)
-        start = (start[0], heik.poses, start[2])
-        opts["closed_form"] = start
-        heik = calibrate_heikkila1997(data, start=start, initial=heik.model)
-        scr = heik if screen == "heikkila" else _screen_fit(screen, heik, opts, scr)
+        if scr is heik:
+            heik = scr = calibrate_heikkila1997(data, start=(start[0], heik.poses, start[2]), initial=heik.model)
+        else:
+            scr = _refit(scr, data)
+    if scr is not heik and bad.any():  # Heikkilä's fit once more, on the screened points
+        heik = calibrate_heikkila1997(data, start=(start[0], heik.poses, start[2]), initial=heik.model)
+    opts["closed_form"] = (start[0], heik.poses, start[2])
     outliers = list(blunders) + [
         {"view": full.view_names[full.view[i]], "point": int(full.point[i]), "residual_px": float(norm[i]),
          "reason": f"residual {norm[i]:.2f} px > {OUTLIER_K:g} x robust sigma {sigma:.3f} px "
@@ -431,7 +439,8 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
 
 def follow_up_models(prep: Prepared, outcomes: dict) -> list[str]:
     """Models to fit after the first round: the next polynomial order, for a wide lens of an
-    automatic run, while the last order's cross-validated RMS beat the one before by more than
+    automatic run, while the polynomials lead (the highest order fitted beats every other valid
+    model) and the last order's cross-validated RMS beat the one before by more than
     :data:`POLY_ORDER_TOLERANCE` (up to order 9).
 
     ``outcomes``: ``{name: (FitResult | None, warning)}`` of everything fitted so far."""
@@ -443,6 +452,11 @@ def follow_up_models(prep: Prepared, outcomes: dict) -> list[str]:
     top = max(cv)
     below = max((o for o in cv if o < top), default=None)
     if top >= 9 or below is None or f"poly{top + 2}" in outcomes:
+        return []
+    # a higher order only where the polynomials lead: the top order beats every valid model
+    others = [_score(got[0]) for n, got in outcomes.items() if isinstance(got, tuple) and got[0] is not None
+              and not re.fullmatch(r"poly\d+", n) and _valid(got[0])]
+    if others and min(others) <= cv[top]:
         return []
     return [f"poly{top + 2}"] if cv[top] * POLY_ORDER_TOLERANCE < cv[below] else []
 
@@ -613,19 +627,29 @@ def calibrate(data: CalibData, models=None, rejected: list[dict] | None = None,
     return assemble(prep, outcomes)
 
 
+#: Up to this many models every pair is compared; beyond, each model with the recommended one.
+ALL_PAIRS_UP_TO = 5
+
+
+def _pairs(names: list[str], recommended: str | None) -> list[tuple[str, str]]:
+    """The model pairs whose projections :func:`_compare` differences."""
+    if len(names) <= ALL_PAIRS_UP_TO or recommended not in names:
+        return [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
+    return [(recommended, b) for b in names if b != recommended]
+
+
 def _compare(res: CalibrationResult) -> None:
     rows = {n: _summary_row(f) for n, f in res.fits.items()}
     names = list(res.fits)
-    rays: dict = {}  # each model's grid rays, unprojected once for all its pairs
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            d = projection_diff(res.fits[a].model, res.fits[b].model, observed=res.fits[a].data.pixels, rays=rays)
-            res.model_diff.append({"a": a, "b": b, **d})
-            for x, y in ((a, b), (b, a)):
-                rows[x]["max_diff_px"][y] = d["max_px"]
-                rows[x]["max_diff_observed_px"][y] = d["max_observed_px"]
-    res.comparison = list(rows.values())
     res.recommended = _recommend(res.fits)
+    rays: dict = {}  # each model's grid rays, unprojected once for all its pairs
+    for a, b in _pairs(names, (res.recommended or {}).get("model")):
+        d = projection_diff(res.fits[a].model, res.fits[b].model, observed=res.fits[a].data.pixels, rays=rays)
+        res.model_diff.append({"a": a, "b": b, **d})
+        for x, y in ((a, b), (b, a)):
+            rows[x]["max_diff_px"][y] = d["max_px"]
+            rows[x]["max_diff_observed_px"][y] = d["max_observed_px"]
+    res.comparison = list(rows.values())
     _poly_systematic(res)
 
 
