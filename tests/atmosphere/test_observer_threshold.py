@@ -6,6 +6,7 @@ import pytest
 from camchar.atmosphere.observer import (
     THRESHOLD_METHODS, threshold_illuminance_dark, threshold_illuminance_ICAO, threshold_illuminance_lux,
 )
+from camchar.errors import InputError
 
 
 def test_icao_form_at_one_cd_m2_matches_dark_threshold():
@@ -25,6 +26,8 @@ def test_icao_form_by_hand_and_monotonic():
 
 
 def test_method_registry_names():
-    assert "ICAO Doc 9328" in THRESHOLD_METHODS and not any("unverified" in k for k in THRESHOLD_METHODS)
-    # the earlier name still works
-    assert threshold_illuminance_lux(1.0, "ICAO Doc 9328 (unverified)") == threshold_illuminance_lux(1.0)
+    assert set(THRESHOLD_METHODS) == {"ICAO Doc 9328", "Dark background"}
+    assert threshold_illuminance_lux(1.0, "icao-doc-9328") == threshold_illuminance_lux(1.0)
+    assert threshold_illuminance_lux(1.0, "Dark background") == 2e-7
+    with pytest.raises(InputError, match="unknown threshold method 'ICAO Doc 9328 \\(unverified\\)'; known: ICAO"):
+        threshold_illuminance_lux(1.0, "ICAO Doc 9328 (unverified)")

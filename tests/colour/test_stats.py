@@ -16,7 +16,7 @@ def test_gimp_median_differs_from_numpy_on_even_counts():
     v = np.array([10, 10, 20, 20], np.uint8)
     assert float(np.median(v)) == 15.0
     assert gimp_median(v) == 20
-    assert MEDIAN_METHODS["numpy"](v) == 15.0
+    assert MEDIAN_METHODS["NumPy"](v) == 15.0
 
 
 def test_gimp_median_agrees_with_numpy_on_odd_counts_and_unbalanced_halves():

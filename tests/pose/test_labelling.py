@@ -45,7 +45,7 @@ def test_clockwise_convention_matches_the_study_labels():
         assert labels == ["D", "C", "B", "A"], o.image
 
 
-@pytest.mark.parametrize("method", ["solve", "clockwise"])
+@pytest.mark.parametrize("method", ["Solve", "clockwise"])  # "clockwise": the CLI's spelling
 def test_found_and_labelled(scene, method):
     s, px, d = scene
     obs, info = observation_from_image(d / "still0001.png", s.model, s.geometry, method=method)

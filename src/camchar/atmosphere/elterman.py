@@ -44,10 +44,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from camchar.atmosphere._data import numeric_table, provenance, read_text
+from camchar.atmosphere._data import numeric_table, provenance
 from camchar.atmosphere.ozone import ozone_cross_section_cm2, ozone_number_density_cm3
 from camchar.atmosphere.rayleigh import rayleigh_coefficient_km
 from camchar.errors import InputError
+from camchar.registry import method_name
 
 __all__ = [
     "Extinction", "extinction", "elterman_total", "elterman_components", "rebuild_components",
@@ -289,7 +290,7 @@ class Extinction:
 
     @property
     def closure_km(self):
-        """Sum of the parts minus the total (zero by construction for first-principles)."""
+        """Sum of the parts minus the total (zero by construction for "First principles")."""
         return self.rayleigh_km + self.aerosol_km + self.ozone_km - self.total_km
 
     def to_dict(self) -> dict:
@@ -358,13 +359,14 @@ def _extinction_first_principles(w, h, visibility_km):
 
 
 #: Registry: method name -> (function(w, h, V) -> (parts, sources), wavelength range, altitude range).
+#: Names are matched as in :func:`camchar.registry.method_name` (``elterman1968`` works too).
 EXTINCTION_METHODS = {
-    "elterman1968": (_extinction_elterman, (270.0, 4000.0), (0.0, 50.0)),
-    "first-principles": (_extinction_first_principles, (270.0, 4000.0), (0.0, 86.0)),
+    "Elterman 1968": (_extinction_elterman, (270.0, 4000.0), (0.0, 50.0)),
+    "First principles": (_extinction_first_principles, (270.0, 4000.0), (0.0, 86.0)),
 }
 
 
-def extinction(wavelength_nm, altitude_km, method: str = "elterman1968", visibility_km: float | None = None,
+def extinction(wavelength_nm, altitude_km, method: str = "Elterman 1968", visibility_km: float | None = None,
                extrapolate: bool = False) -> Extinction:
     """Rayleigh, aerosol, ozone and total extinction coefficients (km^-1).
 
@@ -372,10 +374,10 @@ def extinction(wavelength_nm, altitude_km, method: str = "elterman1968", visibil
     ----------
     wavelength_nm, altitude_km : array_like
         Broadcast together.
-    method : {"elterman1968", "first-principles"}
-        ``elterman1968``: Elterman's tabulated total with the rebuilt parts, interpolated
+    method : {"Elterman 1968", "First principles"}
+        ``"Elterman 1968"``: Elterman's tabulated total with the rebuilt parts, interpolated
         log-log in wavelength and linearly in altitude (tables 270-4000 nm, 0-50 km).
-        ``first-principles``: Rayleigh from the formula and the 1976 density at any altitude
+        ``"First principles"``: Rayleigh from the formula and the 1976 density at any altitude
         to 86 km, Elterman's aerosol shape, ozone cross-section x standard profile.
     visibility_km : float, optional
         Meteorological optical range; scales the boundary-layer aerosol so that the
@@ -397,15 +399,14 @@ def extinction(wavelength_nm, altitude_km, method: str = "elterman1968", visibil
     >>> e = extinction(568.0, 5.0)
     >>> round(e.total_km, 4), round(e.ozone_km, 6)
     (0.0113, 0.00022)
-    >>> round(extinction(550.0, 60.0, method="first-principles").rayleigh_km, 7)
+    >>> round(extinction(550.0, 60.0, method="First principles").rayleigh_km, 7)
     2.9e-06
     """
-    if method not in EXTINCTION_METHODS:
-        raise InputError(f"unknown extinction method {method!r}; known: {', '.join(EXTINCTION_METHODS)}")
+    method = method_name(EXTINCTION_METHODS, method, "extinction method")
     func, wr, hr = EXTINCTION_METHODS[method]
     w, h = _check_range(wavelength_nm, altitude_km, wr, hr, extrapolate)
-    if method == "first-principles" and np.any(h > 86):
-        raise InputError("first-principles density (US Standard Atmosphere 1976) stops at 86 km")
+    if method == "First principles" and np.any(h > 86):
+        raise InputError("the first-principles density (US Standard Atmosphere 1976) stops at 86 km")
     parts, src = func(w, h, visibility_km)
     if visibility_km is not None:
         f = aerosol_visibility_factor(visibility_km, h)

@@ -67,6 +67,7 @@ import numpy as np
 from camchar.atmosphere._data import read_table, read_text, read_yaml
 from camchar.atmosphere.led import H_PLANCK, C_LIGHT, K_M, WAVELENGTHS_NM, photopic_V
 from camchar.errors import InputError
+from camchar.registry import dispatch
 
 __all__ = [
     "CameraSpec", "load_cameras", "get_camera", "camera_from_calibration", "Background", "get_background",
@@ -416,18 +417,18 @@ def threshold_illuminance_dark(background_cd_m2):
 
 
 #: Registry: method name -> function(B cd/m^2) -> E_t lux.
-THRESHOLD_METHODS = {"ICAO Doc 9328": threshold_illuminance_ICAO, "dark 2e-7 lux": threshold_illuminance_dark}
-
-#: Earlier names of the methods, still accepted.
-_THRESHOLD_ALIASES = {"ICAO Doc 9328 (unverified)": "ICAO Doc 9328"}
+THRESHOLD_METHODS = {"ICAO Doc 9328": threshold_illuminance_ICAO, "Dark background": threshold_illuminance_dark}
 
 
 def threshold_illuminance_lux(background_cd_m2, method: str = "ICAO Doc 9328"):
-    """Threshold illuminance by method (see :data:`THRESHOLD_METHODS`)."""
-    method = _THRESHOLD_ALIASES.get(method, method)
-    if method not in THRESHOLD_METHODS:
-        raise InputError(f"unknown threshold method {method!r}; known: {', '.join(THRESHOLD_METHODS)}")
-    return THRESHOLD_METHODS[method](background_cd_m2)
+    """Threshold illuminance by method (see :data:`THRESHOLD_METHODS`).
+
+    Examples
+    --------
+    >>> float(threshold_illuminance_lux(1.0, "Dark background"))
+    2e-07
+    """
+    return dispatch(THRESHOLD_METHODS, method, "threshold method")(background_cd_m2)
 
 
 def allard_illuminance_lux(intensity_cd, transmittance, range_m):

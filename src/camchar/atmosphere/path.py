@@ -24,8 +24,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from camchar.atmosphere.elterman import extinction
+from camchar.atmosphere.elterman import EXTINCTION_METHODS, extinction
 from camchar.errors import InputError
+from camchar.registry import method_name
 
 __all__ = ["PathTransmittance", "optical_depth", "transmittance", "band_transmittance"]
 
@@ -101,7 +102,7 @@ class PathTransmittance:
         return asdict(self)
 
 
-def transmittance(wavelength_nm, range_m, altitude_km, slant_to_km=None, method="elterman1968",
+def transmittance(wavelength_nm, range_m, altitude_km, slant_to_km=None, method="Elterman 1968",
                   visibility_km=None, extrapolate=False) -> PathTransmittance:
     """Direct transmittance ``exp(-tau)`` along a horizontal or slant path.
 
@@ -114,6 +115,7 @@ def transmittance(wavelength_nm, range_m, altitude_km, slant_to_km=None, method=
     >>> round(transmittance(660.0, 300.0, 1.0, visibility_km=5.0).transmittance, 3)
     0.914
     """
+    method = method_name(EXTINCTION_METHODS, method, "extinction method")
     tau = optical_depth(wavelength_nm, range_m, altitude_km, slant_to_km, method=method,
                         visibility_km=visibility_km, extrapolate=extrapolate)
     tau = np.asarray(tau, dtype=float)

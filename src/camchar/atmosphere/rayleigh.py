@@ -24,7 +24,7 @@ import numpy as np
 from camchar.atmosphere.standard1976 import number_density_1976_m3
 from camchar.errors import InputError
 
-__all__ = ["rayleigh_cross_section_Bodhaine1999", "rayleigh_coefficient_km", "RAYLEIGH_METHODS"]
+__all__ = ["rayleigh_cross_section_Bodhaine1999", "rayleigh_coefficient_km"]
 
 
 def rayleigh_cross_section_Bodhaine1999(wavelength_nm):
@@ -57,19 +57,13 @@ def rayleigh_cross_section_Bodhaine1999(wavelength_nm):
     return num / den * 1e-28
 
 
-#: Registry of Rayleigh cross-section methods: name -> function(wavelength_nm) -> cm^2.
-RAYLEIGH_METHODS = {"Bodhaine 1999": rayleigh_cross_section_Bodhaine1999}
-
-
-def rayleigh_coefficient_km(wavelength_nm, altitude_km, method: str = "Bodhaine 1999"):
-    """Rayleigh extinction coefficient (km^-1) at wavelength and altitude.
+def rayleigh_coefficient_km(wavelength_nm, altitude_km):
+    """Rayleigh extinction coefficient (km^-1) at wavelength and altitude (Bodhaine et al. 1999).
 
     Parameters
     ----------
     wavelength_nm, altitude_km : array_like
         Broadcast together; altitude 0-86 km (US Standard Atmosphere 1976).
-    method : str
-        Key of :data:`RAYLEIGH_METHODS`.
 
     Returns
     -------
@@ -85,8 +79,6 @@ def rayleigh_coefficient_km(wavelength_nm, altitude_km, method: str = "Bodhaine 
     >>> [round(float(v), 5) for v in r]
     [0.01573, 0.0035]
     """
-    if method not in RAYLEIGH_METHODS:
-        raise InputError(f"unknown Rayleigh method {method!r}; known: {', '.join(RAYLEIGH_METHODS)}")
-    sigma = RAYLEIGH_METHODS[method](wavelength_nm)
+    sigma = rayleigh_cross_section_Bodhaine1999(wavelength_nm)
     n_cm3 = number_density_1976_m3(altitude_km) * 1e-6
     return sigma * n_cm3 * 1e5

@@ -74,7 +74,7 @@ def _beta_km(altitude_km: float, visibility_km, method: str) -> np.ndarray:
     return np.asarray(extinction(WAVELENGTHS_NM, altitude_km, method=method, visibility_km=visibility_km).total_km)
 
 
-def spectral_transmittance(altitude_km, range_m, visibility_km=None, method="elterman1968") -> np.ndarray:
+def spectral_transmittance(altitude_km, range_m, visibility_km=None, method="Elterman 1968") -> np.ndarray:
     """Horizontal-path transmittance on ``WAVELENGTHS_NM`` (300-1100 nm).
 
     Examples
@@ -95,7 +95,7 @@ def _led_spectrum(led: LedSpec) -> np.ndarray:
 
 def detect(led: LedSpec, range_m, altitude_km, camera: CameraSpec, background: Background, visibility_km=None,
            off_axis_deg=0.0, intensity_scale=1.0, snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST,
-           exposure_s=None, method="elterman1968"):
+           exposure_s=None, method="Elterman 1968"):
     """Camera detection of one LED (see :func:`camchar.atmosphere.observer.camera_detection`)."""
     spec = _led_spectrum(led) * float(relative_intensity(off_axis_deg, led.half_angle_deg)) * float(intensity_scale)
     T = spectral_transmittance(altitude_km, range_m, visibility_km, method)
@@ -150,7 +150,7 @@ class Requirement:
 
 
 def required_intensity(led: LedSpec, range_m, altitude_km, camera, background, visibility_km=None,
-                       snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="elterman1968",
+                       snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="Elterman 1968",
                        with_range=True) -> Requirement:
     """On-axis intensity (and electrical power) this LED type needs to be detected at ``range_m``.
 
@@ -187,7 +187,7 @@ def required_intensity(led: LedSpec, range_m, altitude_km, camera, background, v
 
 
 def choose_led(altitude_km, range_m, camera, background, visibility_km=None, leds=None,
-               snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="elterman1968"):
+               snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="Elterman 1968"):
     """Rank LEDs by the electrical power they need for detection at ``range_m``.
 
     Returns
@@ -225,7 +225,7 @@ def human_max_range(led: LedSpec, altitude_km, background: Background, visibilit
     """Allard's-law range (m) for the eye: ``I T(d) / d^2 = E_t(B)`` with photopic band transmittance."""
     et = float(threshold_illuminance_lux(background.luminance_cd_m2, threshold_method))
     v = photopic_V() * led.spectrum()
-    beta = _beta_km(float(altitude_km), visibility_km, "elterman1968")
+    beta = _beta_km(float(altitude_km), visibility_km, "Elterman 1968")
 
     def e(d):
         t = float(np.trapezoid(v * np.exp(-beta * d / 1000.0), WAVELENGTHS_NM) / np.trapezoid(v, WAVELENGTHS_NM))
@@ -253,7 +253,7 @@ def _curve_leds(table, n=5):
 
 
 def visibility_report(altitude_km, range_m, camera, background, visibility_km=None,
-                      snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="elterman1968",
+                      snr_threshold=SNR_THRESHOLD, clutter_contrast=CLUTTER_CONTRAST, method="Elterman 1968",
                       curve_points=24) -> dict:
     """Everything ``visibility.json`` holds (see the module docstring for the schema)."""
     from camchar.atmosphere.observer import get_background as _bg

@@ -64,6 +64,7 @@ import numpy as np
 from camchar.colour.features import FEATURES, feature_map, scaled_rgb
 from camchar.errors import InputError
 from camchar.io.jsonfile import read_json
+from camchar.registry import method_name
 
 __all__ = ["Blob", "Detector", "find_leds", "detect_leds", "measure_blobs", "load_detector", "save_detector",
            "DETECTOR_SCHEMA", "blob_rect"]
@@ -103,8 +104,7 @@ class Detector:
     evidence: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if self.feature not in FEATURES:
-            raise InputError(f"unknown feature {self.feature!r}; known: {', '.join(FEATURES)}")
+        self.feature = method_name(FEATURES, self.feature, "feature")
         if self.direction not in (">", "<"):
             raise InputError(f"direction must be '>' or '<', got {self.direction!r}")
 

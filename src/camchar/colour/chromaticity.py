@@ -44,7 +44,7 @@ import numpy as np
 from camchar.errors import InputError
 
 __all__ = [
-    "D65_XY", "CMFS_NAME", "LEDSpec", "LED_MODELS", "rg_chromaticity", "srgb_to_linear", "srgb_to_xy",
+    "D65_XY", "CMFS_NAME", "LEDSpec", "rg_chromaticity", "srgb_to_linear", "srgb_to_xy",
     "dominant_wavelength", "ohno_width_from_fwhm", "sd_led_ohno2005", "sd_led", "spectrum_xy",
     "led_spec", "led_specs", "led_colour",
 ]
@@ -181,17 +181,9 @@ def sd_led_ohno2005(peak_nm: float, fwhm_nm: float, shape=None):
                                 half_spectral_width=ohno_width_from_fwhm(fwhm_nm))
 
 
-#: LED spectral models by name: (peak_nm, fwhm_nm, shape) -> SpectralDistribution.
-LED_MODELS = {"Ohno 2005": sd_led_ohno2005}
-
-
-def sd_led(peak_nm: float, fwhm_nm: float, method: str = "Ohno 2005", shape=None):
-    """LED spectrum from peak and FWHM with the named model (see :data:`LED_MODELS`)."""
-    try:
-        fn = LED_MODELS[method]
-    except KeyError:
-        raise InputError(f"unknown LED model {method!r}; known: {', '.join(LED_MODELS)}") from None
-    return fn(peak_nm, fwhm_nm, shape)
+def sd_led(peak_nm: float, fwhm_nm: float, shape=None):
+    """LED spectrum from peak and FWHM: :func:`sd_led_ohno2005`, camchar's LED model."""
+    return sd_led_ohno2005(peak_nm, fwhm_nm, shape)
 
 
 def spectrum_xy(sd) -> np.ndarray:
@@ -258,7 +250,7 @@ def led_spec(name: str = "kingbright-l53src-dw") -> LEDSpec:
     return specs[name]
 
 
-def led_colour(spec: LEDSpec | str = "kingbright-l53src-dw", method: str = "Ohno 2005") -> dict:
+def led_colour(spec: LEDSpec | str = "kingbright-l53src-dw") -> dict:
     """The modelled LED's xy, dominant wavelength and purity, beside the datasheet's dominant.
 
     Examples
@@ -269,11 +261,11 @@ def led_colour(spec: LEDSpec | str = "kingbright-l53src-dw", method: str = "Ohno
     """
     if isinstance(spec, str):
         spec = led_spec(spec)
-    sd = sd_led(spec.peak_nm, spec.fwhm_nm, method)
+    sd = sd_led(spec.peak_nm, spec.fwhm_nm)
     xy = spectrum_xy(sd)
     wl, purity = dominant_wavelength(xy)
     return {
-        "led": spec.name, "model": method, "peak_nm": spec.peak_nm, "fwhm_nm": spec.fwhm_nm,
+        "led": spec.name, "model": "Ohno 2005", "peak_nm": spec.peak_nm, "fwhm_nm": spec.fwhm_nm,
         "ohno_width_nm": ohno_width_from_fwhm(spec.fwhm_nm), "xy": [float(v) for v in xy],
         "dominant_nm_model": wl, "purity_model": purity, "dominant_nm_datasheet": spec.dominant_nm,
     }

@@ -69,11 +69,9 @@ def scaled_rgb(image: np.ndarray) -> np.ndarray:
 
 def feature_map(image: np.ndarray, feature: str) -> np.ndarray:
     """``(M, N)`` map of one feature over an image."""
-    from camchar.errors import InputError
+    from camchar.registry import dispatch
 
-    if feature not in FEATURES:
-        raise InputError(f"unknown feature {feature!r}; known: {', '.join(FEATURES)}")
-    return FEATURES[feature](scaled_rgb(image))
+    return dispatch(FEATURES, feature, "feature")(scaled_rgb(image))
 
 
 def rect_mask(shape, rect) -> np.ndarray:

@@ -103,10 +103,10 @@ def gimp_mean_sigma(values: np.ndarray) -> tuple[float, float]:
     return mean, sigma
 
 
-#: Median definitions by name; "GIMP" is the study's.
+#: Median definitions by name; "GIMP" is the study's, "NumPy" :func:`numpy.median`.
 MEDIAN_METHODS = {
     "GIMP": gimp_median,
-    "numpy": lambda v: float(np.median(np.asarray(v, dtype=float))),
+    "NumPy": lambda v: float(np.median(np.asarray(v, dtype=float))),
 }
 
 

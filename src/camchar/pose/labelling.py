@@ -1,19 +1,22 @@
 """Automatic marker finding and labelling: LED blobs in an image -> labelled marker pixels.
 
 The LEDs are found by :func:`camchar.colour.blobs.find_leds` (brightness and shape: the Eyecams
-record a red LED as nearly white, seed-notes section 7). Blobs are then given marker labels
-in one of two ways (:data:`LABELLING_METHODS`):
+record a red LED as nearly white: the study's Experiment 2). Blobs are then given marker
+labels in one of two ways (:data:`LABELLING_METHODS`; the CLI's ``clockwise`` and ``solve``
+name them too, see :func:`camchar.registry.method_name`):
 
-* ``"clockwise"`` - the study's convention: labels in geometry order go clockwise from
+* ``"Clockwise"`` - the study's convention: labels in geometry order go clockwise from
   12 o'clock as seen in the image (A top of fin, B starboard wing tip, C bottom of fin,
   D port wing tip for the Piper Cub seen from behind);
-* ``"solve"`` - every assignment of markers to the brightest blobs is fitted
+* ``"Solve"`` - every assignment of markers to the brightest blobs is fitted
   (:func:`camchar.pose.fit_pose`) and the one with the smallest chi-square kept; an assignment
   that fits about as well is reported.
 
 References
 ----------
-- 2008 Cranfield MSc study, Experiment 3 (camchar ``seed-notes.md`` sections 6 and 7).
+- Cranfield University MSc thesis (2008, College of Aeronautics): machine vision for a
+  follower UAV; Experiment 2 (LED colour response) and Experiment 3 (LED markers on a Piper
+  Cub model, labelled clockwise from 12 o'clock as seen from behind).
 
 Examples
 --------
@@ -33,6 +36,7 @@ import numpy as np
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 from camchar.pose.observations import Geometry, Observation
+from camchar.registry import dispatch
 
 __all__ = ["label_clockwise", "label_by_fit", "LABELLING_METHODS", "observation_from_image", "IMAGE_SUFFIXES"]
 
@@ -95,18 +99,28 @@ def label_by_fit(model: CameraModel, geometry: Geometry, pixels: np.ndarray, sig
     return [labels[i] for i in chosen], px[list(perm)], info
 
 
-LABELLING_METHODS = {"clockwise": "label_clockwise", "solve": "label_by_fit"}
+def _label_clockwise_blobs(model: CameraModel, geometry: Geometry, pixels: np.ndarray,
+                           sigma_rad: float) -> tuple[list[str], np.ndarray, dict]:
+    """:func:`label_clockwise` on the brightest ``len(geometry.xyz)`` blobs, as a labelling method."""
+    labels = list(geometry.xyz)
+    if pixels.shape[0] < len(labels):
+        raise InputError(f"found {pixels.shape[0]} LED blob(s), the geometry has {len(labels)}")
+    out, px = label_clockwise(pixels[: len(labels)], labels)
+    return out, px, {}
 
 
-def observation_from_image(path, model: CameraModel, geometry: Geometry, method: str = "solve",
+#: Labelling methods: name -> function(model, geometry, pixels (K, 2), sigma_rad) -> (labels, pixels, info).
+LABELLING_METHODS = {"Solve": label_by_fit, "Clockwise": _label_clockwise_blobs}
+
+
+def observation_from_image(path, model: CameraModel, geometry: Geometry, method: str = "Solve",
                            sigma_rad: float = 0.004) -> tuple[Observation, dict]:
     """Find the LEDs in one image and label them (see module docstring)."""
     import cv2
 
     from camchar.colour.blobs import find_leds
 
-    if method not in LABELLING_METHODS:
-        raise InputError(f"unknown labelling {method!r}; choose one of {', '.join(LABELLING_METHODS)}")
+    label = dispatch(LABELLING_METHODS, method, "labelling")
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise InputError("cannot read image", path)
@@ -116,15 +130,8 @@ def observation_from_image(path, model: CameraModel, geometry: Geometry, method:
         raise InputError(f"image is {w} x {h}, the calibration is for {model.image_size[0]} x {model.image_size[1]}", path)
     blobs = sorted(find_leds(img), key=lambda b: -(b.peak * b.area_px))
     px = np.array([[b.col, b.row] for b in blobs], dtype=float).reshape(-1, 2)
-    labels_all = list(geometry.xyz)
     try:
-        if method == "clockwise":
-            if px.shape[0] < len(labels_all):
-                raise InputError(f"found {px.shape[0]} LED blob(s), the geometry has {len(labels_all)}")
-            labels, px = label_clockwise(px[: len(labels_all)], labels_all)
-            info = {}
-        else:
-            labels, px, info = label_by_fit(model, geometry, px, sigma_rad)
+        labels, px, info = label(model, geometry, px, sigma_rad)
     except InputError as e:
         raise InputError(e.message, path) from None
     info["n_blobs"] = len(blobs)
