@@ -14,7 +14,9 @@ Modules: :mod:`~camchar.atmosphere.standard1976` (US Standard Atmosphere 1976),
 :mod:`~camchar.atmosphere.path` (transmittance), :mod:`~camchar.atmosphere.study` (the
 study's printed table corrected), :mod:`~camchar.atmosphere.led` (LED sources),
 :mod:`~camchar.atmosphere.observer` (human and camera observers),
-:mod:`~camchar.atmosphere.visibility` (range, required power, LED choice, visibility.json).
+:mod:`~camchar.atmosphere.visibility` (range, required power, LED choice, the report's data),
+:mod:`~camchar.atmosphere.plots` (its figures, matplotlib ``Figure`` objects) and
+:mod:`~camchar.atmosphere.outputs` (writes them).
 
 ``camchar led choose --out DIR`` writes ``DIR/visibility.json`` (schema
 ``"camchar.visibility/1"``, documented in :mod:`camchar.atmosphere.visibility`) and PNG/PDF plots.

@@ -1,10 +1,12 @@
-"""Marker visibility: detection range, required intensity and power, LED choice, visibility.json.
+"""Marker visibility: detection range, required intensity and power, LED choice, the report's data.
 
 Horizontal line of sight at the flight altitude (the follower and the marker fly together);
 transmittance from :func:`camchar.atmosphere.extinction` per nm, the camera model of
 :mod:`camchar.atmosphere.observer`.
 
-``visibility.json`` (schema ``"camchar.visibility/1"``), written by :func:`write_visibility`::
+``visibility.json`` (schema ``"camchar.visibility/1"``): the dict of :func:`visibility_report`,
+written with its figures (:mod:`camchar.atmosphere.plots`) by
+:func:`camchar.atmosphere.outputs.write_visibility` (also importable from here)::
 
     {
       "schema": "camchar.visibility/1",
@@ -51,13 +53,15 @@ from functools import lru_cache
 
 import numpy as np
 
-from camchar.atmosphere.elterman import extinction
+from camchar.atmosphere.elterman import EXTINCTION_METHODS, extinction
 from camchar.atmosphere.led import WAVELENGTHS_NM, LedSpec, load_leds, photopic_V, relative_intensity
 from camchar.atmosphere.observer import (
     CLUTTER_CONTRAST, SNR_THRESHOLD, Background, CameraSpec, allard_illuminance_lux, camera_detection,
     threshold_illuminance_lux,
 )
+from camchar.atmosphere.outputs import write_visibility  # re-exported: the writer of the report
 from camchar.errors import InputError
+from camchar.registry import method_name
 
 __all__ = [
     "spectral_transmittance", "detect", "snr_vs_range", "max_detection_range", "required_intensity",
@@ -197,8 +201,8 @@ def choose_led(altitude_km, range_m, camera, background, visibility_km=None, led
     if leds is None:
         allleds = load_leds()
         leds = [allleds[n] for n in CANDIDATES]
-    reqs = [required_intensity(l, range_m, altitude_km, camera, background, visibility_km, snr_threshold,
-                               clutter_contrast, method) for l in leds]
+    reqs = [required_intensity(led, range_m, altitude_km, camera, background, visibility_km, snr_threshold,
+                               clutter_contrast, method) for led in leds]
     reqs.sort(key=lambda r: (not r.achievable, r.required_electrical_W))
     table = []
     for i, r in enumerate(reqs, 1):
@@ -259,6 +263,7 @@ def visibility_report(altitude_km, range_m, camera, background, visibility_km=No
     from camchar.atmosphere.observer import get_background as _bg
     from camchar.atmosphere.study import study_comparison
 
+    method = method_name(EXTINCTION_METHODS, method, "extinction method")
     table, rec = choose_led(altitude_km, range_m, camera, background, visibility_km,
                             snr_threshold=snr_threshold, clutter_contrast=clutter_contrast, method=method)
     leds = _curve_leds(table)
@@ -266,20 +271,22 @@ def visibility_report(altitude_km, range_m, camera, background, visibility_km=No
     ranges = np.geomspace(1.0, max(10.0 * range_m, 100.0), curve_points)
     alts = np.linspace(0.0, 20.0, 9)
     lums = np.geomspace(1e-3, 3e4, 12)
+    heights = np.arange(0.0, 50.1, 1.0)
     curves = {
-        "snr_vs_range": {"range_m": ranges, "threshold": snr_threshold,
-                         "snr": {l.name: snr_vs_range(l, ranges, altitude_km, camera, background, **kw) for l in leds}},
+        "snr_vs_range": {"range_m": ranges, "threshold": snr_threshold, "snr": {
+            led.name: snr_vs_range(led, ranges, altitude_km, camera, background, **kw) for led in leds}},
         "range_vs_altitude": {"altitude_km": alts, "max_range_m": {
-            l.name: [max_detection_range(l, a, camera, background, **kw) for a in alts] for l in leds}},
+            led.name: [max_detection_range(led, a, camera, background, **kw) for a in alts] for led in leds}},
         "range_vs_background": {"luminance_cd_m2": lums, "max_range_m": {
-            l.name: [max_detection_range(l, altitude_km, camera, _bg(luminance_cd_m2=b), **kw) for b in lums]
-            for l in leds}},
-        "extinction_vs_altitude": {"altitude_km": np.arange(0.0, 50.1, 1.0), "total_km": {
-            l.name: extinction(l.peak_nm, np.arange(0.0, 50.1, 1.0), method=method, visibility_km=visibility_km).total_km
-            for l in leds}},
+            led.name: [max_detection_range(led, altitude_km, camera, _bg(luminance_cd_m2=b), **kw) for b in lums]
+            for led in leds}},
+        "extinction_vs_altitude": {"altitude_km": heights, "total_km": {
+            led.name: extinction(led.peak_nm, heights, method=method, visibility_km=visibility_km).total_km
+            for led in leds}},
         "transmittance_vs_range": {"range_m": ranges, "transmittance": {
-            l.name: [float(np.exp(-extinction(l.peak_nm, altitude_km, visibility_km=visibility_km).total_km * r / 1000))
-                     for r in ranges] for l in leds}},
+            led.name: [float(np.exp(-extinction(led.peak_nm, altitude_km, method=method,
+                                                visibility_km=visibility_km).total_km * r / 1000))
+                       for r in ranges] for led in leds}},
     }
     return {
         "schema": "camchar.visibility/1",
@@ -294,74 +301,3 @@ def visibility_report(altitude_km, range_m, camera, background, visibility_km=No
         "study_table": study_comparison(),
         "plots": {},
     }
-
-
-def _plots(report, out_dir) -> dict:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from camchar.io.atomic import atomic_write_bytes
-
-    cv = report["curves"]
-    out = {}
-
-    def save(fig, stem):
-        import io
-
-        for ext in ("png", "pdf"):
-            buf = io.BytesIO()
-            fig.savefig(buf, format=ext, dpi=120, bbox_inches="tight")
-            atomic_write_bytes(out_dir / f"{stem}.{ext}", buf.getvalue())
-        plt.close(fig)
-        out[stem] = f"{stem}.png"
-
-    fig, ax = plt.subplots(figsize=(5, 4))
-    c = cv["extinction_vs_altitude"]
-    for name, v in c["total_km"].items():
-        ax.semilogx(v, c["altitude_km"], label=name)
-    ax.set(xlabel="extinction (km$^{-1}$)", ylabel="altitude (km)", title="Elterman extinction")
-    ax.legend(fontsize=7)
-    save(fig, "extinction_vs_altitude")
-
-    fig, ax = plt.subplots(figsize=(5, 4))
-    c = cv["transmittance_vs_range"]
-    for name, v in c["transmittance"].items():
-        ax.semilogx(c["range_m"], v, label=name)
-    ax.set(xlabel="range (m)", ylabel="transmittance", title=f"Horizontal path at {report['inputs']['altitude_km']:g} km")
-    ax.legend(fontsize=7)
-    save(fig, "transmittance_vs_range")
-
-    fig, ax = plt.subplots(figsize=(5, 4))
-    c = cv["snr_vs_range"]
-    for name, v in c["snr"].items():
-        ax.loglog(c["range_m"], np.maximum(np.asarray(v, float), 1e-3), label=name)
-    ax.axhline(c["threshold"], color="k", ls="--", lw=1, label=f"threshold {c['threshold']:g}")
-    ax.set(xlabel="range (m)", ylabel="SNR", title="Camera SNR of the LED")
-    ax.legend(fontsize=7)
-    save(fig, "snr_vs_range")
-
-    fig, ax = plt.subplots(figsize=(5, 4))
-    c = cv["range_vs_background"]
-    for name, v in c["max_range_m"].items():
-        ax.loglog(c["luminance_cd_m2"], np.maximum(np.asarray(v, float), 1e-2), label=name)
-    ax.set(xlabel="background luminance (cd/m$^2$)", ylabel="max detection range (m)", title="Detection range")
-    ax.legend(fontsize=7)
-    save(fig, "range_vs_background")
-    return out
-
-
-def write_visibility(out_dir, report: dict, force: bool = False) -> dict:
-    """Write ``visibility.json`` and the plots into ``out_dir`` (refuses to overwrite without ``force``)."""
-    from pathlib import Path
-
-    from camchar.io.atomic import atomic_write_json, check_writable
-
-    out_dir = Path(out_dir)
-    check_writable(out_dir / "visibility.json", force)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    report = dict(report)
-    report["plots"] = _plots(report, out_dir)
-    atomic_write_json(out_dir / "visibility.json", report, force=True)
-    return report
