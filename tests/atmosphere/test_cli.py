@@ -83,7 +83,8 @@ def test_led_choose_with_a_calibration_file(tmp_path):
     cam = PinholeBrown((768, 576), fx=444.4, fy=444.4, cx=383.5, cy=287.5)  # 2.25 mrad per pixel
     p = tmp_path / "cam.json"
     p.write_text(json.dumps(cam.to_dict()))
-    r = run("led", "choose", "--altitude-km", 0, "--range-m", 5, "--background", "indoor", "--camera-model", p, "--json")
+    r = run("led", "choose", "--altitude-km", 0, "--range-m", 5, "--background", "indoor", "--camera-model", p,
+            "--json")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
     assert d["ifov_rad"][0] == pytest.approx(1 / 444.4, rel=1e-4)

@@ -41,7 +41,8 @@ def test_led_spectrum_has_the_requested_fwhm(fwhm):
 def test_luminous_radiant_photon_conversions():
     # a 1 nm wide 555 nm source: 683 lm/W; photons per joule = lambda / (h c)
     assert luminous_efficacy_lm_W(led_spectrum(555.0, 1.0)) == pytest.approx(K_M, rel=2e-3)
-    assert photons_per_joule(led_spectrum(555.0, 1.0)) == pytest.approx(555e-9 / (6.62607015e-34 * 2.99792458e8), rel=1e-4)
+    hc = 6.62607015e-34 * 2.99792458e8
+    assert photons_per_joule(led_spectrum(555.0, 1.0)) == pytest.approx(555e-9 / hc, rel=1e-4)
     led = get_led("L-53SRC-DW")
     assert led.luminous_intensity_cd == pytest.approx(1.8)
     assert led.radiant_intensity_W_sr * led.efficacy_lm_W == pytest.approx(1.8)

@@ -44,7 +44,8 @@ def test_background_electrons_by_hand():
     cam = replace(MV, exposure_s=(1e-3, 1e-3))
     L = background_spectral_radiance(1000.0)
     ph = WAVELENGTHS_NM * 1e-9 / (6.62607015e-34 * 2.99792458e8)
-    expect = 1e-3 * cam.aperture_area_m2 * cam.pixel_solid_angle_sr * 0.9 * np.trapezoid(L * cam.qe_curve() * ph, WAVELENGTHS_NM)
+    expect = (1e-3 * cam.aperture_area_m2 * cam.pixel_solid_angle_sr * 0.9
+              * np.trapezoid(L * cam.qe_curve() * ph, WAVELENGTHS_NM))
     d = camera_detection(np.zeros_like(L), 5.0, np.ones_like(L), cam, get_background(luminance_cd_m2=1000.0))
     assert d.background_e == pytest.approx(expect, rel=1e-9)
 

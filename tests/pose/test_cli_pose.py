@@ -28,7 +28,8 @@ def test_avi1_json():
 
 def test_table_with_truth_and_outputs(tmp_path):
     out = tmp_path / "fits"
-    args = ["pose", "-c", CAL, "--markers", str(DATA / "piper_cub_leds.csv"), "--pixels", str(DATA / "experiment3_pixels.csv"),
+    args = ["pose", "-c", CAL, "--markers", str(DATA / "piper_cub_leds.csv"),
+            "--pixels", str(DATA / "experiment3_pixels.csv"),
             "--truth", str(DATA / "experiment3_truth.csv"), "--out", str(out)]
     r = _run(*args)
     assert r.exit_code == 0, r.output
@@ -52,8 +53,10 @@ def _avi1(tmp_path, body):
     "body, line, msg",
     [
         (["2", "A -0.67 0.0 -0.13 416 210", "B -0.12 0.76 -0.02 498 230"], 10, "at least 3 markers"),
-        (["3", "A -0.67 0.0 -0.13 416 210", "B -0.12 0.76 -0.02 498 230", "C -0.67 0.0 0.07 900 236"], 13, "outside the 768 x 576"),
-        (["3", "A -0.67 0.0 -0.13 416 210", "B -0.12 0.76 -0.02 498 2x0", "C -0.67 0.0 0.07 416 236"], 12, "not a number"),
+        (["3", "A -0.67 0.0 -0.13 416 210", "B -0.12 0.76 -0.02 498 230", "C -0.67 0.0 0.07 900 236"], 13,
+         "outside the 768 x 576"),
+        (["3", "A -0.67 0.0 -0.13 416 210", "B -0.12 0.76 -0.02 498 2x0", "C -0.67 0.0 0.07 416 236"], 12,
+         "not a number"),
     ],
 )
 def test_bad_avi1(tmp_path, body, line, msg):
@@ -65,7 +68,8 @@ def test_bad_avi1(tmp_path, body, line, msg):
 
 def test_wrong_comment_count(tmp_path):
     p = tmp_path / "pos.txt"
-    p.write_text("\n".join(["%"] * 7 + ["3", "A -0.67 0.0 -0.13 416 210", "B -0.12 0.76 -0.02 498 230", "C -0.67 0.0 0.07 416 236"]))
+    points = ["3", "A -0.67 0.0 -0.13 416 210", "B -0.12 0.76 -0.02 498 230", "C -0.67 0.0 0.07 416 236"]
+    p.write_text("\n".join(["%"] * 7 + points))
     r = _run("pose", "-c", CAL, "--avi1", str(p))
     assert r.exit_code == 2 and f"{p}:8:" in r.output and "exactly 9" in r.output
 

@@ -9,7 +9,8 @@ from camchar.pose import PARAM_NAMES, dcm_target_to_body, fit_pose, marker_angle
 from camchar.pose.geometry import BODY_TO_OPENCV, euler_from_dcm
 
 LEDS = np.array([[-0.67, 0, -0.13], [-0.12, 0.76, -0.02], [-0.67, 0, 0.07], [-0.12, -0.76, -0.02]])
-POLY3 = PolyAngle((768, 576), [2.2e-3, 0, 1e-7, 0, 2e-7, -1e-9, 0, -1e-9, 0], [0, 2.3e-3, 0, 1e-7, 0, 0, -1e-9, 0, -1e-9])
+POLY3 = PolyAngle((768, 576), [2.2e-3, 0, 1e-7, 0, 2e-7, -1e-9, 0, -1e-9, 0],
+                  [0, 2.3e-3, 0, 1e-7, 0, 0, -1e-9, 0, -1e-9])
 BROWN = PinholeBrown((768, 576), fx=430.0, fy=435.0, cx=380.0, cy=290.0, k1=-0.3, k2=0.1)
 POSES = [
     np.array([-5.6, 0.0, -0.3, 0.0, -0.03, 0.0]),

@@ -33,7 +33,8 @@ def test_square_on_fits_match_measured_positions_like_the_study(study, fits):
     dX = np.array([r["dX"] for r in rows])
     dY = np.array([r["dY"] for r in rows])
     dZ = np.array([r["dZ"] for r in rows])
-    print(f"\nsquare-on: dX {dX.min():+.2f}..{dX.max():+.2f}  |dY| <= {np.abs(dY).max():.2f}  |dZ| <= {np.abs(dZ).max():.2f}")
+    print(f"\nsquare-on: dX {dX.min():+.2f}..{dX.max():+.2f}  |dY| <= {np.abs(dY).max():.2f}  "
+          f"|dZ| <= {np.abs(dZ).max():.2f}")
     # X comes out short (the fitted camera is too close), by about what the study found
     assert np.all(dX > 0.25) and np.all(dX < 0.7)
     assert 0.3 < np.median(dX) < 0.6
@@ -41,7 +42,8 @@ def test_square_on_fits_match_measured_positions_like_the_study(study, fits):
     assert np.all(np.abs(dY) < 0.4) and np.all(np.abs(dZ) < 0.5)
     zY = np.array([r["dY"] / r["sd_Y"] for r in rows])
     zZ = np.array([r["dZ"] / r["sd_Z"] for r in rows])
-    print(f"normalised |dY|/sd <= {np.abs(zY).max():.2f}, |dZ|/sd <= {np.abs(zZ).max():.2f}, mean dZ {dZ.mean():+.2f} m")
+    print(f"normalised |dY|/sd <= {np.abs(zY).max():.2f}, |dZ|/sd <= {np.abs(zZ).max():.2f}, "
+          f"mean dZ {dZ.mean():+.2f} m")
     assert np.all(np.abs(zY) < 3)
     # Z is biased high (camera fitted lower than measured) - see the notebook: the wing-tip
     # z (-0.02 in the fits, 0.00 in the appendix) alone moves it by 0.16 m

@@ -135,8 +135,8 @@ def _write_component_tables(folder) -> list[str]:
                     "number density (camchar.atmosphere.standard1976)",
         "aerosol": "Elterman's 340 nm aerosol profile shape (elterman1968_aerosol_profile_340nm.csv) x one factor per "
                    "wavelength, least squares (relative) against Elterman total - Rayleigh - ozone",
-        "ozone": "cross-section (ozone_cross_section.csv; 270 and 280 nm fitted to the totals, Hartley band) x AFGL 1986 "
-                 "U.S. Standard ozone profile (afgl1986_us_standard_ozone.csv)",
+        "ozone": "cross-section (ozone_cross_section.csv; 270 and 280 nm fitted to the totals, Hartley band) "
+                 "x AFGL 1986 U.S. Standard ozone profile (afgl1986_us_standard_ozone.csv)",
     }
     out = []
     for part in _COMPONENTS:

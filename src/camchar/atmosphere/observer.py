@@ -146,7 +146,8 @@ def _camera_from_entry(name, e, where=None) -> CameraSpec:
     except (TypeError, ValueError) as err:
         raise InputError(f"camera {name!r}: {err}", where) from None
     if min(cam.ifov_rad) <= 0 or cam.f_number <= 0 or cam.full_well_e <= 0 or not 0 < cam.spot_fraction <= 1:
-        raise InputError(f"camera {name!r}: ifov, f-number, full well must be positive and spot fraction in (0, 1]", where)
+        raise InputError(f"camera {name!r}: ifov, f-number, full well must be positive and spot fraction in (0, 1]",
+                         where)
     return cam
 
 
@@ -356,7 +357,8 @@ def camera_detection(led_spectral_W_sr, range_m, transmittance_spectral, cam: Ca
     contrast = S / (B + D) if B + D > 0 else np.inf
     tband_w = led_spectral_W_sr * cam.qe_curve() * _PHOTONS
     tband = float(np.trapezoid(tband_w * T, WAVELENGTHS_NM) / max(np.trapezoid(tband_w, WAVELENGTHS_NM), 1e-300))
-    margin = 0.0 if saturated else float(min(snr / snr_threshold, contrast / clutter_contrast if clutter_contrast > 0 else np.inf))
+    contrast_margin = contrast / clutter_contrast if clutter_contrast > 0 else np.inf
+    margin = 0.0 if saturated else float(min(snr / snr_threshold, contrast_margin))
     detected = bool(not saturated and snr >= snr_threshold and contrast >= clutter_contrast)
     limiting = _limiting(saturated, S0 > room, tband, B, D, cam.read_noise_e, snr / snr_threshold,
                          contrast / clutter_contrast if clutter_contrast > 0 else np.inf)
@@ -446,4 +448,6 @@ def allard_illuminance_lux(intensity_cd, transmittance, range_m):
     d = np.asarray(range_m, dtype=float)
     if np.any(d <= 0):
         raise InputError("range must be positive")
-    return np.asarray(intensity_cd, dtype=float) * np.asarray(transmittance, dtype=float) / d**2 if np.ndim(d) else float(intensity_cd * transmittance / d**2)
+    if not np.ndim(d):
+        return float(intensity_cd * transmittance / d**2)
+    return np.asarray(intensity_cd, dtype=float) * np.asarray(transmittance, dtype=float) / d**2

@@ -215,8 +215,8 @@ def choose_led(altitude_km, range_m, camera, background, visibility_km=None, led
                f"{camera.name} camera: the background fills the pixel ({best.limiting}); use a smaller aperture, "
                "a narrow-band filter at the LED wavelength, or a camera with a shorter minimum exposure.")
     else:
-        own = ("already enough" if best.feasible
-               else f"about {int(np.ceil(1 / best.margin))} units or {best.required_electrical_W:.3g} W electrical needed")
+        own = ("already enough" if best.feasible else
+               f"about {int(np.ceil(1 / best.margin))} units or {best.required_electrical_W:.3g} W electrical needed")
         rec = (f"Use {best.led} ({best.colour}, {best.peak_nm:g} nm): it needs {best.required_luminous_cd:.3g} cd "
                f"({best.required_radiant_W_sr * 1e3:.3g} mW/sr, {best.required_electrical_W:.3g} W) on axis at "
                f"{range_m:g} m, {altitude_km:g} km; one datasheet unit gives margin {best.margin:.2g} ({own}); "
@@ -267,7 +267,8 @@ def visibility_report(altitude_km, range_m, camera, background, visibility_km=No
     table, rec = choose_led(altitude_km, range_m, camera, background, visibility_km,
                             snr_threshold=snr_threshold, clutter_contrast=clutter_contrast, method=method)
     leds = _curve_leds(table)
-    kw = dict(visibility_km=visibility_km, snr_threshold=snr_threshold, clutter_contrast=clutter_contrast, method=method)
+    kw = dict(visibility_km=visibility_km, snr_threshold=snr_threshold, clutter_contrast=clutter_contrast,
+              method=method)
     ranges = np.geomspace(1.0, max(10.0 * range_m, 100.0), curve_points)
     alts = np.linspace(0.0, 20.0, 9)
     lums = np.geomspace(1e-3, 3e4, 12)

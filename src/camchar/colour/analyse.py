@@ -84,7 +84,7 @@ from camchar.colour.manifest import Region, read_manifest, write_manifest
 from camchar.colour.saturation import colour_of_pixels, saturation_diagnostics
 from camchar.colour.separability import operating_point, recommend_feature, separability
 from camchar.colour.stats import region_statistics
-from camchar.colour.tables import AVG, Row, aggregate_rows, table_csv, table_markdown, with_led_avg
+from camchar.colour.tables import Row, aggregate_rows, table_csv, table_markdown, with_led_avg
 from camchar.errors import InputError
 
 __all__ = ["SCHEMA", "IMAGE_SUFFIXES", "analyse", "auto_regions", "resolve_manifest"]

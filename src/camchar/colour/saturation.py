@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from camchar.colour.chromaticity import dominant_wavelength, rg_chromaticity, srgb_to_xy
+from camchar.colour.chromaticity import dominant_wavelength, rg_chromaticity
 from camchar.colour.features import rect_mask, ring_mask, scaled_rgb
 from camchar.colour.images import as_channels, channel_names, saturation_level, white_level
 

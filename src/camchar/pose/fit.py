@@ -195,7 +195,8 @@ class PoseResult:
             "chi2": self.chi2, "dof": self.dof, "iterations": self.iterations, "converged": self.converged,
             "rms_rad": self.rms_rad, "rms_px": self.rms_px, "sigma_rad": self.sigma_rad,
             "start": self.start, "labels": self.labels,
-            "residuals_rad": {"azimuth": self.residuals_rad[:, 0].tolist(), "inclination": self.residuals_rad[:, 1].tolist()},
+            "residuals_rad": {"azimuth": self.residuals_rad[:, 0].tolist(),
+                              "inclination": self.residuals_rad[:, 1].tolist()},
             "residuals_px": self.residuals_px.tolist(),
             "curvature": self.curvature.tolist(), "covariance": self.covariance.tolist(),
             "correlation": self.correlation.tolist(),
@@ -226,7 +227,8 @@ def _pose_from_cv(rvec, tvec) -> np.ndarray | None:
     return np.concatenate([X, euler_from_dcm(C)])
 
 
-def pose_starts(model: CameraModel, markers: np.ndarray, pixels: np.ndarray, start_xyz=None) -> list[tuple[str, np.ndarray]]:
+def pose_starts(model: CameraModel, markers: np.ndarray, pixels: np.ndarray,
+                start_xyz=None) -> list[tuple[str, np.ndarray]]:
     """Named starting poses (see module docstring); each ``(name, (6,) pose)``."""
     import cv2
 

@@ -127,7 +127,8 @@ def observation_from_image(path, model: CameraModel, geometry: Geometry, method:
     img = img[:, :, ::-1]  # OpenCV reads BGR
     h, w = img.shape[:2]
     if (w, h) != tuple(model.image_size):
-        raise InputError(f"image is {w} x {h}, the calibration is for {model.image_size[0]} x {model.image_size[1]}", path)
+        raise InputError(f"image is {w} x {h}, the calibration is for {model.image_size[0]} x {model.image_size[1]}",
+                         path)
     blobs = sorted(find_leds(img), key=lambda b: -(b.peak * b.area_px))
     px = np.array([[b.col, b.row] for b in blobs], dtype=float).reshape(-1, 2)
     try:

@@ -120,7 +120,8 @@ def parse_mfitvid_matrices(text: str, path=None) -> dict:
                 try:
                     r, c = (int(t) for t in lines[i + 1].split())
                 except ValueError:
-                    raise InputError(f"{key} matrix: expected a size line 'rows cols', got {lines[i + 1]!r}", path, i + 2) from None
+                    raise InputError(f"{key} matrix: expected a size line 'rows cols', got {lines[i + 1]!r}",
+                                     path, i + 2) from None
                 rows = []
                 for k in range(r):
                     n = i + 2 + k
