@@ -15,7 +15,7 @@ from camchar.errors import InputError
 
 
 def test_rayleigh_550_sea_level_within_2_percent_of_elterman():
-    # Elterman (1968): 1.162e-2 km^-1 at 550 nm, sea level (seed notes section 9)
+    # Elterman (1968), AFCRL-68-0153: 1.162e-2 km^-1 at 550 nm, sea level
     assert rayleigh_coefficient_km(550.0, 0.0) == pytest.approx(1.16e-2, rel=0.02)
 
 

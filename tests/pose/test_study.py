@@ -1,4 +1,4 @@
-"""The study's Experiment-3 data (seed-notes section 6) with its first-order Yellow dot calibration.
+"""The Experiment-3 data of the 2008 Cranfield MSc thesis with its first-order Yellow dot calibration.
 
 The study reported Mfitvid's X 0.3 to 0.55 m short of the tape-measured X, good results for
 square-on views, failure for the sideways ones, and under 0.02 m change for 2 px pixel shifts.
@@ -13,7 +13,7 @@ from camchar.pose import fit_pose, load_study_experiment3
 from camchar.pose.batch import fit_poses, pose_table
 from camchar.pose.sensitivity import monte_carlo, pixel_sensitivity, scale_sensitivity, shift_test
 
-TYPO = "17jul-0000"  # its D row 288 is a typing slip for about 238 (seed-notes section 6)
+TYPO = "17jul-0000"  # its D row 288 is a typing slip for about 238
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +96,7 @@ def test_sensitivity_two_pixel_shift_and_noise(study, fits):
 
 
 def test_covariance_of_17jul_0013_like_mfitvids(study):
-    """Mfitvid's printed covariance eigenvalues for 17jul-0013 (seed-notes section 5) against
+    """Mfitvid's printed covariance eigenvalues for 17jul-0013 (the thesis' Mfitvid output) against
     camchar's fit of the same image with the same sigma: each within a factor of 2, and the
     Y-yaw correlation near the study's -0.997 (camchar: -0.976). The study's curvature matrix
     is not comparable element by element (its parameter scaling is not documented)."""

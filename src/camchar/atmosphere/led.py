@@ -19,7 +19,8 @@ References
 - CIE 018:2019 / ISO 23539 (photometry: K_m = 683 lm/W, V(lambda) CIE 1924).
 - Moreno, I. and Sun, C.-C. (2008). Modeling the radiation pattern of LEDs. Optics Express
   16(3), 1808-1819 (cos^m model, m from the half-angle).
-- Kingbright L-53SRC and L-53SGC datasheets (via camchar seed notes section 8).
+- Kingbright L-53SRC and L-53SGC datasheets, as quoted in the Cranfield University MSc thesis
+  (2008, College of Aeronautics).
 
 Examples
 --------

@@ -1,6 +1,7 @@
 """The 2008 study's printed Elterman table, kept as printed, beside the corrected one.
 
-What is wrong with the printed table (camchar seed notes section 9):
+What is wrong with the printed table (Cranfield University MSc thesis, 2008, College of
+Aeronautics, citing Elterman 1968, AFCRL-68-0153; checked against Elterman's own columns):
 
 * the colour labels are rotated: the printed "blue 470 nm" row is Elterman's 650 nm column,
   "green 568 nm" is 450 nm and "red 660 nm" is 550 nm (Rayleigh ~ lambda^-4 must be largest
@@ -75,7 +76,8 @@ def study_comparison() -> list[dict]:
 
     References
     ----------
-    Elterman (1968); camchar seed notes section 9.
+    - Elterman, L. (1968). UV, Visible, and IR Attenuation for Altitudes to 50 km. AFCRL-68-0153.
+    - Cranfield University MSc thesis (2008, College of Aeronautics): the printed table.
     """
     comp = elterman_components()
     wl = list(comp["wavelength_nm"])

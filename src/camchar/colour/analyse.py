@@ -64,8 +64,8 @@ Feature thresholds are on RGB scaled to [0, 1] by the white level. Distances in 
 
 References
 ----------
-- The 2008 Cranfield MSc study, Experiment 2 (camchar seed-notes section 7): the GIMP
-  procedure and the table layout reproduced here.
+- Cranfield University MSc thesis (2008, College of Aeronautics), Experiment 2 (RGB response to a red LED):
+  the GIMP procedure and the table layout reproduced here.
 """
 
 from __future__ import annotations

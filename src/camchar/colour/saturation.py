@@ -2,7 +2,7 @@
 
 Two clip measures per region and channel:
 
-* ``saturated_fraction``: levels >= 250 on the 8-bit scale (the issue's fixed threshold);
+* ``saturated_fraction``: levels >= 250 on the 8-bit scale (one fixed threshold for every camera);
 * ``clipped_fraction``: levels within ``margin`` of the image's own top level (see
   :func:`image_top_level`), because a camera behind an analogue video link clips at about
   235, not 255 -- the Eyecam's LEDs are clipped but never reach 250. (In an image with no

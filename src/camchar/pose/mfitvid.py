@@ -1,6 +1,7 @@
 """Mfitvid's text layout of the curvature, covariance and correlation matrices: writer and parser.
 
-Layout (Mfitvid "modelfit" v 1.10, camchar seed-notes section 5)::
+Layout (Mfitvid "modelfit" v 1.10, Hobbs 2003; the example is the fit of image 17 July 0013 in
+the Cranfield University MSc thesis, 2008, College of Aeronautics)::
 
     # Curvature and covariance matrices from modelfit, v 1.10
     # Calculated on Tue Aug 05 18:38:26 2008
@@ -24,6 +25,7 @@ parser accepts two or three digits.
 References
 ----------
 - Hobbs, S. E. (2003). Cranfield College of Aeronautics Report 208 (Mfitvid).
+- Cranfield University MSc thesis (2008, College of Aeronautics): the example output above.
 
 Examples
 --------

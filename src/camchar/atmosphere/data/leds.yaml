@@ -1,8 +1,8 @@
 # title: LED sources for marker-visibility calculations
-# source_kingbright: Kingbright L-53SRC-* (GaAlAs super bright red, water clear, 5 mm) and L-53SGC (GaP green) datasheets, as quoted in the 2008 study (camchar seed notes section 8)
+# source_kingbright: Kingbright L-53SRC-* (GaAlAs super bright red, water clear, 5 mm) and L-53SGC (GaP green) datasheets, as quoted in the Cranfield University MSc thesis (2008, College of Aeronautics)
 # source_high_power: DATASHEET-TYPICAL values for common 1 W-class emitters (Lumileds LUXEON Rebel colour line, Cree XP-E colour line, OSRAM OSLON / SFH 4715 infrared); these are TYPICAL values of the class at the stated test current, not a particular part's guaranteed figures
 # fields: peak_nm, fwhm_nm (spectral half-width, full width at half maximum), half_angle_deg (angle where intensity falls to half), vf_V and if_A (forward voltage and current at test), and EITHER luminous_intensity_cd [min, max] (datasheet bin) OR wall_plug_efficiency (radiant flux / electrical power) for emitters specified by flux
-# assumed: L-53SGC half-angle, peak, FWHM and forward voltage are not in the seed notes: GaP green typicals (568 nm, 30 nm, 2.2 V at 20 mA) and the same 30 degree package as the L-53SRC are ASSUMED
+# assumed: L-53SGC half-angle, peak, FWHM and forward voltage are not in the study: GaP green typicals (568 nm, 30 nm, 2.2 V at 20 mA) and the same 30 degree package as the L-53SRC are ASSUMED
 leds:
   L-53SRC-A:  {family: Kingbright L-53SRC, colour: red, peak_nm: 660, fwhm_nm: 20, half_angle_deg: 15, vf_V: 1.85, if_A: 0.020, luminous_intensity_cd: [0.300, 0.400]}
   L-53SRC-B:  {family: Kingbright L-53SRC, colour: red, peak_nm: 660, fwhm_nm: 20, half_angle_deg: 15, vf_V: 1.85, if_A: 0.020, luminous_intensity_cd: [0.400, 0.500]}
