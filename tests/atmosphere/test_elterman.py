@@ -125,8 +125,16 @@ def test_outside_tables_raise_unless_extrapolate():
         extinction(550.0, 60.0)
     e = extinction(550.0, 55.0, extrapolate=True)
     assert 0 < e.total_km < extinction(550.0, 50.0).total_km
-    with pytest.raises(InputError):
+    with pytest.raises(InputError, match="unknown extinction method 'nope'; known: Elterman 1968, First principles"):
         extinction(550.0, 1.0, method="nope")
+
+
+def test_method_names_as_the_cli_spells_them():
+    # the CLI's --method elterman1968 / first-principles name the registry's "Elterman 1968" / "First principles"
+    for cli, key in (("elterman1968", "Elterman 1968"), ("first-principles", "First principles")):
+        e = extinction(550.0, 1.0, method=cli)
+        assert e.method == key and e.total_km == extinction(550.0, 1.0, method=key).total_km
+    assert extinction(550.0, 1.0).total_km != extinction(550.0, 1.0, method="First principles").total_km
 
 
 def test_visibility_scaling_koschmieder():
