@@ -15,7 +15,7 @@ from camchar.errors import InputError
 
 
 def test_rayleigh_550_sea_level_within_2_percent_of_elterman():
-    # Elterman (1968): 1.162e-2 km^-1 at 550 nm, sea level (seed notes section 9)
+    # Elterman (1968), AFCRL-68-0153: 1.162e-2 km^-1 at 550 nm, sea level
     assert rayleigh_coefficient_km(550.0, 0.0) == pytest.approx(1.16e-2, rel=0.02)
 
 
@@ -125,8 +125,16 @@ def test_outside_tables_raise_unless_extrapolate():
         extinction(550.0, 60.0)
     e = extinction(550.0, 55.0, extrapolate=True)
     assert 0 < e.total_km < extinction(550.0, 50.0).total_km
-    with pytest.raises(InputError):
+    with pytest.raises(InputError, match="unknown extinction method 'nope'; known: Elterman 1968, First principles"):
         extinction(550.0, 1.0, method="nope")
+
+
+def test_method_names_as_the_cli_spells_them():
+    # the CLI's --method elterman1968 / first-principles name the registry's "Elterman 1968" / "First principles"
+    for cli, key in (("elterman1968", "Elterman 1968"), ("first-principles", "First principles")):
+        e = extinction(550.0, 1.0, method=cli)
+        assert e.method == key and e.total_km == extinction(550.0, 1.0, method=key).total_km
+    assert extinction(550.0, 1.0).total_km != extinction(550.0, 1.0, method="First principles").total_km
 
 
 def test_visibility_scaling_koschmieder():

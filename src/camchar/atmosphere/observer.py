@@ -67,6 +67,7 @@ import numpy as np
 from camchar.atmosphere._data import read_table, read_text, read_yaml
 from camchar.atmosphere.led import H_PLANCK, C_LIGHT, K_M, WAVELENGTHS_NM, photopic_V
 from camchar.errors import InputError
+from camchar.registry import dispatch
 
 __all__ = [
     "CameraSpec", "load_cameras", "get_camera", "camera_from_calibration", "Background", "get_background",
@@ -145,7 +146,8 @@ def _camera_from_entry(name, e, where=None) -> CameraSpec:
     except (TypeError, ValueError) as err:
         raise InputError(f"camera {name!r}: {err}", where) from None
     if min(cam.ifov_rad) <= 0 or cam.f_number <= 0 or cam.full_well_e <= 0 or not 0 < cam.spot_fraction <= 1:
-        raise InputError(f"camera {name!r}: ifov, f-number, full well must be positive and spot fraction in (0, 1]", where)
+        raise InputError(f"camera {name!r}: ifov, f-number, full well must be positive and spot fraction in (0, 1]",
+                         where)
     return cam
 
 
@@ -355,7 +357,8 @@ def camera_detection(led_spectral_W_sr, range_m, transmittance_spectral, cam: Ca
     contrast = S / (B + D) if B + D > 0 else np.inf
     tband_w = led_spectral_W_sr * cam.qe_curve() * _PHOTONS
     tband = float(np.trapezoid(tband_w * T, WAVELENGTHS_NM) / max(np.trapezoid(tband_w, WAVELENGTHS_NM), 1e-300))
-    margin = 0.0 if saturated else float(min(snr / snr_threshold, contrast / clutter_contrast if clutter_contrast > 0 else np.inf))
+    contrast_margin = contrast / clutter_contrast if clutter_contrast > 0 else np.inf
+    margin = 0.0 if saturated else float(min(snr / snr_threshold, contrast_margin))
     detected = bool(not saturated and snr >= snr_threshold and contrast >= clutter_contrast)
     limiting = _limiting(saturated, S0 > room, tband, B, D, cam.read_noise_e, snr / snr_threshold,
                          contrast / clutter_contrast if clutter_contrast > 0 else np.inf)
@@ -416,18 +419,18 @@ def threshold_illuminance_dark(background_cd_m2):
 
 
 #: Registry: method name -> function(B cd/m^2) -> E_t lux.
-THRESHOLD_METHODS = {"ICAO Doc 9328": threshold_illuminance_ICAO, "dark 2e-7 lux": threshold_illuminance_dark}
-
-#: Earlier names of the methods, still accepted.
-_THRESHOLD_ALIASES = {"ICAO Doc 9328 (unverified)": "ICAO Doc 9328"}
+THRESHOLD_METHODS = {"ICAO Doc 9328": threshold_illuminance_ICAO, "Dark background": threshold_illuminance_dark}
 
 
 def threshold_illuminance_lux(background_cd_m2, method: str = "ICAO Doc 9328"):
-    """Threshold illuminance by method (see :data:`THRESHOLD_METHODS`)."""
-    method = _THRESHOLD_ALIASES.get(method, method)
-    if method not in THRESHOLD_METHODS:
-        raise InputError(f"unknown threshold method {method!r}; known: {', '.join(THRESHOLD_METHODS)}")
-    return THRESHOLD_METHODS[method](background_cd_m2)
+    """Threshold illuminance by method (see :data:`THRESHOLD_METHODS`).
+
+    Examples
+    --------
+    >>> float(threshold_illuminance_lux(1.0, "Dark background"))
+    2e-07
+    """
+    return dispatch(THRESHOLD_METHODS, method, "threshold method")(background_cd_m2)
 
 
 def allard_illuminance_lux(intensity_cd, transmittance, range_m):
@@ -445,4 +448,6 @@ def allard_illuminance_lux(intensity_cd, transmittance, range_m):
     d = np.asarray(range_m, dtype=float)
     if np.any(d <= 0):
         raise InputError("range must be positive")
-    return np.asarray(intensity_cd, dtype=float) * np.asarray(transmittance, dtype=float) / d**2 if np.ndim(d) else float(intensity_cd * transmittance / d**2)
+    if not np.ndim(d):
+        return float(intensity_cd * transmittance / d**2)
+    return np.asarray(intensity_cd, dtype=float) * np.asarray(transmittance, dtype=float) / d**2

@@ -2,7 +2,7 @@
 
 Two clip measures per region and channel:
 
-* ``saturated_fraction``: levels >= 250 on the 8-bit scale (the issue's fixed threshold);
+* ``saturated_fraction``: levels >= 250 on the 8-bit scale (one fixed threshold for every camera);
 * ``clipped_fraction``: levels within ``margin`` of the image's own top level (see
   :func:`image_top_level`), because a camera behind an analogue video link clips at about
   235, not 255 -- the Eyecam's LEDs are clipped but never reach 250. (In an image with no
@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from camchar.colour.chromaticity import dominant_wavelength, rg_chromaticity, srgb_to_xy
+from camchar.colour.chromaticity import dominant_wavelength, rg_chromaticity
 from camchar.colour.features import rect_mask, ring_mask, scaled_rgb
 from camchar.colour.images import as_channels, channel_names, saturation_level, white_level
 

@@ -1,6 +1,7 @@
 """Mfitvid's text layout of the curvature, covariance and correlation matrices: writer and parser.
 
-Layout (Mfitvid "modelfit" v 1.10, camchar seed-notes section 5)::
+Layout (Mfitvid "modelfit" v 1.10, Hobbs 2003; the example is the fit of image 17 July 0013 in
+the Cranfield University MSc thesis, 2008, College of Aeronautics)::
 
     # Curvature and covariance matrices from modelfit, v 1.10
     # Calculated on Tue Aug 05 18:38:26 2008
@@ -24,6 +25,7 @@ parser accepts two or three digits.
 References
 ----------
 - Hobbs, S. E. (2003). Cranfield College of Aeronautics Report 208 (Mfitvid).
+- Cranfield University MSc thesis (2008, College of Aeronautics): the example output above.
 
 Examples
 --------
@@ -120,7 +122,8 @@ def parse_mfitvid_matrices(text: str, path=None) -> dict:
                 try:
                     r, c = (int(t) for t in lines[i + 1].split())
                 except ValueError:
-                    raise InputError(f"{key} matrix: expected a size line 'rows cols', got {lines[i + 1]!r}", path, i + 2) from None
+                    raise InputError(f"{key} matrix: expected a size line 'rows cols', got {lines[i + 1]!r}",
+                                     path, i + 2) from None
                 rows = []
                 for k in range(r):
                     n = i + 2 + k
