@@ -50,7 +50,7 @@ from camchar.calib.geometry import transform_jacobian, transform_points
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 
-__all__ = ["CalibData", "evaluate", "fit_bundle", "covariance", "synthetic_data", "fit_poses"]
+__all__ = ["CalibData", "Fitted", "evaluate", "fit_bundle", "covariance", "synthetic_data", "fit_poses"]
 
 
 @dataclass
@@ -108,6 +108,33 @@ class CalibData:
         m = remap[self.view] >= 0
         return CalibData(self.image_size, remap[self.view[m]], self.point[m], self.object_points[m],
                          self.pixels[m], [self.view_names[i] for i in keep], self.planar, dict(self.meta))
+
+
+@dataclass
+class Fitted:
+    """What a fitting method returns before the common diagnostics: the fitted model, the pose
+    of every view (``rt_cam_board``: rotation vector and translation taking board points into
+    the camera frame, mrcal's naming), the data it was fitted to and the free parameters.
+
+    ``kind`` is the residual the fit minimised: the model's own
+    (:attr:`~camchar.calib.model.CameraModel.residual_kind`) unless given.
+    """
+
+    model: CameraModel
+    poses: np.ndarray
+    data: CalibData
+    kind: str | None = None
+    free: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.kind is None:
+            self.kind = self.model.residual_kind
+
+    @property
+    def rt_cam_board(self) -> np.ndarray:
+        """``(V, 6)`` pose of each view: board frame to camera frame (the same array as ``poses``)."""
+        return self.poses
 
 
 def synthetic_data(model: CameraModel, board, poses: np.ndarray, noise_px: float = 0.0, seed: int = 0,

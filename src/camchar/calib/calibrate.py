@@ -37,15 +37,15 @@ from __future__ import annotations
 
 import re
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import cv2
 import numpy as np
 
-from camchar.calib.bundle import CalibData, covariance, evaluate, fit_bundle, fit_poses, refit_subsets
+from camchar.calib.bundle import CalibData, Fitted, covariance, evaluate, fit_bundle, fit_poses, refit_subsets
 from camchar.calib.diagnostics import observability_warnings, projection_diff
-from camchar.calib.heikkila1997 import Fitted, calibrate_heikkila1997, closed_form_start
+from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
 from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
 from camchar.calib.result import CalibrationResult, FitResult
@@ -150,7 +150,7 @@ def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
             continue
         dte = data.subset_views(test)
         ps = fit_poses(m, fitted.poses[test], dte, fitted.kind)
-        rpx, _ = _residuals(Fitted(m, ps, dte, fitted.kind, fitted.free))
+        rpx, _ = _residuals(replace(fitted, model=m, poses=ps, data=dte))
         errs.append(np.sum(rpx**2, axis=1))
     if not errs:
         return None, 0
@@ -176,8 +176,10 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None, 
     if fitted.kind == "angle":
         extra["ifov_rad_per_px"] = {"azimuth": float(fitted.model.params[0]),
                                     "inclination": float(fitted.model.params[fitted.model.n_terms + 1])}
-    return FitResult(name, fitted.model, fitted.poses, fitted.data, fitted.kind, fitted.free, rpx, rrad, cov,
-                     sigma2, list(outliers or []), warns, cv, nf, fit_time, {}, extra)
+    return FitResult(name=name, model=fitted.model, poses=fitted.poses, data=fitted.data, kind=fitted.kind,
+                     free=fitted.free, residual_px=rpx, residual_rad=rrad, cov=cov, sigma2=sigma2,
+                     outliers=list(outliers or []), warnings=warns, cv_rms_px=cv, cv_folds=nf, fit_time_s=fit_time,
+                     files={}, extra=extra)
 
 
 def _summary_row(fr: FitResult) -> dict:
@@ -331,7 +333,7 @@ def _screen_fit(name, heik: Fitted, opts) -> Fitted:
 def _refit(fitted: Fitted, data: CalibData) -> Fitted:
     """``fitted``'s model refitted to ``data`` (fewer points), warm from its optimum."""
     model, poses, info = fit_bundle(fitted.model, fitted.poses, data, fitted.kind, fitted.free)
-    return Fitted(model, poses, data, fitted.kind, fitted.free, {**fitted.extra, "solver": info})
+    return replace(fitted, model=model, poses=poses, data=data, extra={**fitted.extra, "solver": info})
 
 
 @dataclass

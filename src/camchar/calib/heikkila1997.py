@@ -38,11 +38,10 @@ True
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from camchar.calib.bundle import CalibData, fit_bundle
+from camchar.calib.bundle import CalibData, Fitted, fit_bundle
 from camchar.calib.geometry import (dlt_camera, homography_dlt, pose_from_homography, transform_points,
                                     zhang_intrinsics)
 from camchar.calib.pinhole import PinholeBrown
@@ -53,18 +52,6 @@ __all__ = ["Fitted", "closed_form_start", "radial_start", "calibrate_heikkila199
 
 #: f, aspect (as fx, fy), principal point, k1, k2, p1, p2 free; k3 fixed at 0.
 HEIKKILA_FREE = np.array([True] * 8 + [False])
-
-
-@dataclass
-class Fitted:
-    """What a fitting method returns before the common diagnostics."""
-
-    model: object
-    poses: np.ndarray
-    data: CalibData
-    kind: str = "pixel"
-    free: np.ndarray | None = None
-    extra: dict = field(default_factory=dict)
 
 
 def closed_form_start(data: CalibData):
@@ -280,4 +267,4 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
         "inverse_model": fit_inverse_model(model),
         "solver": info,
     }
-    return Fitted(model, poses, used, "pixel", HEIKKILA_FREE.copy(), extra)
+    return Fitted(model, poses, used, free=HEIKKILA_FREE.copy(), extra=extra)

@@ -53,6 +53,9 @@ class CameraModel(ABC):
 
     name: ClassVar[str] = "abstract"
     param_names: ClassVar[tuple[str, ...]] = ()
+    #: The residual a fit of this model minimises: ``"pixel"`` (reprojection error in pixels)
+    #: or ``"angle"`` (ray angles, for models that map pixels to angles, Mfitvid's).
+    residual_kind: ClassVar[str] = "pixel"
 
     def __init__(self, image_size: tuple[int, int], params: np.ndarray, meta: dict | None = None):
         w, h = (int(v) for v in image_size)

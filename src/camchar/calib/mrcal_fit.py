@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from camchar.calib.bundle import CalibData
-from camchar.calib.heikkila1997 import Fitted
+from camchar.calib.bundle import Fitted
 from camchar.calib.mrcal_model import MrcalModel, _mrcal
 from camchar.errors import InputError
 
@@ -135,4 +135,4 @@ def fit_mrcal(data: CalibData, kind: str, start, nx: int = 16, uncertainty_step_
     except Exception as e:  # noqa: BLE001 - the fit stands without its uncertainty map
         extra["uncertainty"] = {"what": "worstdirection-stdev", "error": str(e)}
     poses = np.asarray(inputs["rt_ref_frame"], float)
-    return Fitted(model, poses, data, "pixel", np.ones(model.params.size, bool), extra)
+    return Fitted(model, poses, data, free=np.ones(model.params.size, bool), extra=extra)

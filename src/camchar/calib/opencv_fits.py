@@ -35,7 +35,7 @@ import numpy as np
 
 from camchar.calib.bundle import CalibData
 from camchar.calib.fisheye import OpenCVFisheye
-from camchar.calib.heikkila1997 import Fitted
+from camchar.calib.bundle import Fitted
 from camchar.calib.pinhole import OpenCVRational, PinholeBrown
 from camchar.errors import CamcharError, InputError
 
@@ -134,5 +134,5 @@ def fit_opencv(data: CalibData, method: str, start) -> Fitted:
     if method not in OPENCV_METHODS:
         raise InputError(f"unknown OpenCV method {method!r}; use {', '.join(OPENCV_METHODS)}")
     model, poses, rms = OPENCV_METHODS[method](data, start)
-    return Fitted(model, poses, data, "pixel", np.ones(model.params.size, bool),
-                  {"opencv_rms": float(rms), "opencv_version": cv2.__version__})
+    return Fitted(model, poses, data, free=np.ones(model.params.size, bool),
+                  extra={"opencv_rms": float(rms), "opencv_version": cv2.__version__})

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from camchar.calib.model import CameraModel, MODELS
+from camchar.calib.model import CameraModel, register_model
 from camchar.errors import InputError
 
 __all__ = ["PolyAngle", "monomial_exponents", "n_monomials", "rays_from_angles", "angles_from_rays"]
@@ -91,6 +91,7 @@ def angles_from_rays(rays: np.ndarray) -> np.ndarray:
     return np.stack([np.arctan2(x, z), np.arctan2(-y, np.hypot(x, z))], axis=-1)
 
 
+@register_model
 class PolyAngle(CameraModel):
     """Azimuth / inclination polynomial model of any order (see module docstring).
 
@@ -108,6 +109,7 @@ class PolyAngle(CameraModel):
 
     name = "poly"
     param_names: tuple[str, ...] = ()  # set per instance (depends on the number of terms)
+    residual_kind = "angle"  # fitted to ray angles, as Mfitvid fits its polynomials
 
     def __init__(self, image_size, az_coeffs, el_coeffs, origin=None, col_sign=1, row_sign=-1, meta=None):
         a = np.asarray(az_coeffs, dtype=float).ravel()
@@ -265,5 +267,3 @@ class PolyAngle(CameraModel):
         new = super().with_params(params)
         return new
 
-
-MODELS[PolyAngle.name] = PolyAngle

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from camchar.calib.bundle import CalibData, fit_bundle
-from camchar.calib.heikkila1997 import Fitted
+from camchar.calib.bundle import Fitted
 from camchar.calib.polyangle import PolyAngle, _monomials, angles_from_rays, monomial_exponents, n_monomials
 
 __all__ = ["fit_polyangle", "poly_from_model", "angle_residuals_to_px", "principal_origin"]
@@ -108,6 +108,6 @@ def fit_polyangle(data: CalibData, order: int, start, origin="centre") -> Fitted
     p = seed.params.copy()
     p[seed.n_terms] = 0.0
     model, poses, info = fit_bundle(seed.with_params(p), poses0, data, "angle", free)
-    return Fitted(model, poses, data, "angle", free, {"order": int(order), "solver": info,
+    return Fitted(model, poses, data, free=free, extra={"order": int(order), "solver": info,
                                                       "gauge": "el_10 = 0 (roll fixed)",
                                                       "origin": list(model.origin)})
