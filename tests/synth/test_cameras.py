@@ -42,8 +42,14 @@ def test_presets_monotonic_and_round_trip(name):
     cam = preset_camera(name)
     assert is_radially_monotonic(cam)
     px = cam.pixel_grid(32)
-    back = cam.project(cam.unproject(px))
-    assert np.abs(back - px).max() < 1e-6
+    circle = getattr(cam, "image_circle_px", lambda: None)()
+    imaged = np.ones(len(px), bool)
+    if circle is not None:  # a circular fisheye: pixels outside its image circle see nothing
+        imaged = np.linalg.norm(px - [cam.param("cx"), cam.param("cy")], axis=1) < circle
+        assert 0 < imaged.sum() < len(px)
+        assert np.isnan(cam.unproject(px[~imaged])).all()
+    back = cam.project(cam.unproject(px[imaged]))
+    assert np.abs(back - px[imaged]).max() < 1e-6
     assert cam.meta["preset"] == name
 
 

@@ -22,7 +22,7 @@ synth_app = typer.Typer(help="Render synthetic images with known ground truth.",
 @handle_errors
 def calib(
     out: Path = typer.Option(..., "--out", "-o", help="Output folder (images + truth.json)."),
-    camera: str = typer.Option("eyecam", "--camera", help="Camera preset: eyecam, webcam, wide."),
+    camera: str = typer.Option("eyecam", "--camera", help="Camera preset: eyecam, webcam, wide, fisheye150, fisheye185, stereographic, eyecam-fisheye."),
     pattern: str = typer.Option("chessboard", "--pattern", help="chessboard, charuco, dots or acircles."),
     cols: int = typer.Option(9, "--cols", help="Features per row (inner corners / dots)."),
     rows: int = typer.Option(6, "--rows", help="Features per column."),

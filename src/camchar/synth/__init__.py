@@ -7,7 +7,9 @@ SYNOPSIS
 >>> truth = render_calibration_set(preset_camera("eyecam"), Board("chessboard", 9, 6, 0.026),
 ...                                n_views=20, seed=1, out_dir="calib")  # doctest: +SKIP
 
-Modules: ``cameras`` (presets such as ``eyecam``, data in ``data/cameras.yaml``), ``poses``
+Modules: ``cameras`` (presets such as ``eyecam``, data in ``data/cameras.yaml``), ``lenses``
+(exact fisheye projections outside the pinhole family: equidistant, stereographic, equisolid,
+Kannala-Brandt, as the ``RadialLens`` camera model), ``poses``
 (calibration "dance"), ``patterns`` (board shaders), ``render`` (ray-traced, supersampled
 renderer and sensor effects), ``truth`` (exact feature positions, ``truth.json``),
 ``calibset`` (a whole calibration set on disk), ``led_scene`` (LED images like the study's
@@ -23,6 +25,8 @@ import importlib
 
 _LAZY = {
     "preset_camera": "camchar.synth.cameras",
+    "RadialLens": "camchar.synth.lenses",
+    "PROJECTIONS": "camchar.synth.lenses",
     "CAMERA_PRESETS": "camchar.synth.cameras",
     "sample_poses": "camchar.synth.poses",
     "Pose": "camchar.synth.poses",

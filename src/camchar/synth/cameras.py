@@ -19,7 +19,15 @@ Examples
 >>> round(cam.field_of_view_deg()["diagonal"], 3)
 92.0
 >>> sorted(CAMERA_PRESETS)
-['eyecam', 'webcam', 'wide']
+['eyecam', 'eyecam-fisheye', 'fisheye150', 'fisheye185', 'stereographic', 'webcam', 'wide']
+
+The lenses outside the pinhole family (``fisheye150``, ``fisheye185``, ``stereographic``,
+``eyecam-fisheye``, :class:`camchar.synth.lenses.RadialLens`) have the field the data file
+states:
+
+>>> {n: round(preset_camera(n).field_of_view_deg()["diagonal"], 6)
+...  for n in ("fisheye150", "fisheye185", "stereographic", "eyecam-fisheye")}
+{'fisheye150': 150.0, 'fisheye185': 185.0, 'stereographic': 160.0, 'eyecam-fisheye': 92.0}
 """
 
 from __future__ import annotations
@@ -73,13 +81,40 @@ def _build(spec: dict, f: float) -> CameraModel:
     return cls.from_vector((w, h), params, meta=meta)
 
 
+def _build_radial(spec: dict) -> CameraModel:
+    """A :class:`~camchar.synth.lenses.RadialLens` preset, its focal length in closed form."""
+    from camchar.synth.lenses import PROJECTIONS, RadialLens
+
+    w, h = spec["image_size"]
+    proj = PROJECTIONS[spec["projection"]]
+    k = tuple(float(spec.get(n, 0.0)) for n in ("k1", "k2", "k3", "k4")[: proj.n_coeffs])
+    cx, cy = float(spec.get("cx", (w - 1) / 2)), float(spec.get("cy", (h - 1) / 2))
+    if "diagonal_fov_deg" in spec:  # corner pixel's outer edge at half the diagonal field
+        f = float(np.hypot(cx + 0.5, cy + 0.5) / proj.forward(np.radians(float(spec["diagonal_fov_deg"])) / 2, k))
+    elif "image_circle_diameter_px" in spec:
+        f = float(spec["image_circle_diameter_px"]) / 2 / float(proj.forward(np.radians(float(spec["field_deg"])) / 2, k))
+    else:
+        f = float(spec["fx"])
+    meta = {"preset": spec.get("name", ""), "description": spec.get("description", "")}
+    for key in ("diagonal_fov_deg", "pose_aim"):
+        if key in spec:
+            meta[key] = spec[key]
+    return RadialLens((w, h), spec["projection"], float(spec.get("fx", f)), float(spec.get("fy", f)), cx, cy, k=k,
+                      field_deg=spec.get("field_deg"), meta=meta)
+
+
+#: Preset builders by model name (default: the OpenCV-style models, focal length by root finding).
+_BUILDERS = {"radial-lens": _build_radial}
+
+
 def preset_camera(name: str) -> CameraModel:
     """The camera model of a built-in preset.
 
     Parameters
     ----------
     name : str
-        One of :data:`CAMERA_PRESETS` (``"eyecam"``, ``"webcam"``, ``"wide"``).
+        One of :data:`CAMERA_PRESETS` (``"eyecam"``, ``"webcam"``, ``"wide"``, ``"fisheye150"``,
+        ``"fisheye185"``, ``"stereographic"``, ``"eyecam-fisheye"``).
 
     Returns
     -------
@@ -101,6 +136,8 @@ def preset_camera(name: str) -> CameraModel:
     if name not in presets:
         raise InputError(f"unknown camera preset {name!r}; known: {', '.join(sorted(presets))}")
     spec = dict(presets[name], name=name)
+    if spec["model"] in _BUILDERS:
+        return _BUILDERS[spec["model"]](spec)
     if "diagonal_fov_deg" not in spec:
         return _build(spec, 0.0)
     target = float(spec["diagonal_fov_deg"])
@@ -123,7 +160,8 @@ def radial_mapping(camera: CameraModel, n: int = 2000) -> tuple[np.ndarray, np.n
     ----------
     camera : CameraModel
     n : int
-        Samples from the image centre to the corner.
+        Samples from the image centre to the corner (to the image circle when the camera has
+        one, ``image_circle_px``, that ends before the corner).
 
     Returns
     -------
@@ -140,15 +178,19 @@ def radial_mapping(camera: CameraModel, n: int = 2000) -> tuple[np.ndarray, np.n
     """
     w, h = camera.image_size
     c = np.array([(w - 1) / 2, (h - 1) / 2])
+    corner = np.array([-0.5, -0.5])
+    circle = getattr(camera, "image_circle_px", lambda: None)()
+    if circle is not None and circle < np.linalg.norm(corner - c):
+        corner = c + (corner - c) * (circle * (1 - 1e-9) / np.linalg.norm(corner - c))
     t = np.linspace(0.0, 1.0, n)
-    px = c + t[:, None] * (np.array([-0.5, -0.5]) - c)
+    px = c + t[:, None] * (corner - c)
     rays = camera.unproject(px)
     theta = np.arccos(np.clip(rays[:, 2], -1, 1))
     return theta, np.linalg.norm(px - c, axis=1)
 
 
 def is_radially_monotonic(camera: CameraModel, n: int = 2000) -> bool:
-    """True when every pixel out to the image corner unprojects and angle grows with radius.
+    """True when every pixel out to the image corner (or circle) unprojects and angle grows with radius.
 
     Examples
     --------

@@ -13,6 +13,16 @@ The roll stays within ``max_roll_deg`` (default 25 degrees) so that the board's 
 runs roughly along the image +x axis, which is the orientation rule of
 :mod:`camchar.detect`.
 
+The tilt is taken from the optical axis (``aim="optical-axis"``, the default) or, for fisheye
+lenses, from the line of sight to the board centre (``aim="line-of-sight"``: the board is first
+turned to face the camera, so a board 80 degrees off the axis is not seen edge-on), a camera's
+``meta["pose_aim"]`` choosing when ``aim`` is not given. A camera with an image circle
+(``image_circle_px()``, e.g. :class:`camchar.synth.lenses.RadialLens` with a ``field_deg``) has
+its targets placed inside the circle, the outer ones near its edge, and its features kept
+``margin_px`` inside it. "In front of the camera" means inside the lens's field
+(``max_theta_rad`` from the axis, which can exceed 90 degrees) for such lenses, ``z > 0`` for
+the others.
+
 References
 ----------
 - Zhang, Z. (2000). A flexible new technique for camera calibration. IEEE TPAMI 22(11).
@@ -42,7 +52,7 @@ from camchar.errors import InputError
 from camchar.synth.patterns import sheet_bounds
 from camchar.targets import Board
 
-__all__ = ["Pose", "sample_poses", "project_board_points", "TARGET_FRACTIONS"]
+__all__ = ["Pose", "sample_poses", "project_board_points", "TARGET_FRACTIONS", "POSE_AIMS"]
 
 #: Where the board centre is aimed, as fractions of (width, height): centre, corners, edges.
 TARGET_FRACTIONS = np.array([
@@ -89,7 +99,49 @@ def project_board_points(camera: CameraModel, pose: Pose, points_board: np.ndarr
     in_front : (N,) bool ndarray
     """
     pc = np.asarray(points_board, dtype=float) @ pose.R.T + np.asarray(pose.tvec, dtype=float)
-    return camera.project(pc), pc[:, 2] > 0
+    return camera.project(pc), _in_field(camera, pc)
+
+
+def _in_field(camera: CameraModel, pc: np.ndarray) -> np.ndarray:
+    """Camera-frame points inside the lens's field: ``z > 0``, or within ``max_theta_rad``."""
+    limit = getattr(camera, "max_theta_rad", None)
+    if limit is None:
+        return pc[:, 2] > 0
+    return np.arctan2(np.hypot(pc[:, 0], pc[:, 1]), pc[:, 2]) <= limit
+
+
+def _aim_optical_axis(R, ray, depth, centre_b):
+    """Tilt from the optical axis; the board centre at ``z = depth`` on the ray."""
+    if ray[2] <= 0:
+        return None
+    return R, ray * (depth / ray[2]) - R @ centre_b, np.array([0.0, 0.0, 1.0])
+
+
+def _aim_line_of_sight(R, ray, depth, centre_b):
+    """Tilt from the line of sight: turn the board to face the camera, centre at ``depth`` along the ray."""
+    axis = np.cross([0.0, 0.0, 1.0], ray)
+    s = np.linalg.norm(axis)
+    ang = np.arctan2(s, ray[2])
+    r_los = cv2.Rodrigues(axis / s * ang if s > 1e-12 else np.zeros(3))[0]
+    R = r_los @ R
+    return R, ray * depth - R @ centre_b, ray
+
+
+#: How a board's tilt is referenced: name -> function(R, ray, depth, centre) -> (R, tvec, forward).
+POSE_AIMS = {"optical-axis": _aim_optical_axis, "line-of-sight": _aim_line_of_sight}
+
+
+def _image_circle(camera: CameraModel):
+    """``(centre (2,), radius)`` of the camera's image circle when it ends inside the frame, else None."""
+    fn = getattr(camera, "image_circle_px", None)
+    radius = fn() if fn is not None else None
+    if radius is None:
+        return None
+    w, h = camera.image_size
+    centre = np.asarray(camera.project(np.array([0.0, 0.0, 1.0])), dtype=float)
+    if radius >= np.hypot(max(centre[0] + 0.5, w - 0.5 - centre[0]), max(centre[1] + 0.5, h - 0.5 - centre[1])):
+        return None
+    return centre, float(radius)
 
 
 def _rough_focal_px(camera: CameraModel) -> float:
@@ -104,12 +156,33 @@ def _rotation(tilt_rad, tilt_axis_rad, roll_rad):
     return r_tilt @ r_roll
 
 
-def _inside(px, size, margin):
+def _inside(px, size, margin, circle=None):
     w, h = size
     ok = np.all(np.isfinite(px), axis=1)
     ok[ok] = (px[ok, 0] >= margin - 0.5) & (px[ok, 0] <= w - 0.5 - margin) & \
              (px[ok, 1] >= margin - 0.5) & (px[ok, 1] <= h - 0.5 - margin)
+    if circle is not None:
+        ok[ok] = np.linalg.norm(px[ok] - circle[0], axis=1) <= circle[1] - margin
     return ok
+
+
+#: Targets of a camera with an image circle: the largest target offset lands at this fraction
+#: of the circle's radius (a board there reaches the edge of the circle).
+CIRCLE_TARGET_FRACTION = 0.9
+
+
+def _target_pixel(t, size, circle):
+    """Pixel a board centre is aimed at, for image fractions ``t`` (inside the circle if any)."""
+    w, h = size
+    if circle is None:
+        return t * [w, h]
+    centre, radius = circle
+    largest = np.max(np.linalg.norm((TARGET_FRACTIONS - 0.5) * [w, h], axis=1))
+    off = (t - 0.5) * [w, h] * (CIRCLE_TARGET_FRACTION * radius / largest)
+    norm = np.linalg.norm(off)
+    if norm > 0.98 * radius:  # partial views: cut by the circle, centre still inside it
+        off *= 0.98 * radius / norm
+    return centre + off
 
 
 def sample_poses(
@@ -124,6 +197,7 @@ def sample_poses(
     partial_fraction: float = 0.3,
     margin_px: float = 6.0,
     min_spacing_px: float = 7.0,
+    aim: str | None = None,
 ) -> list[Pose]:
     """Deterministic board poses covering the image, like a calibration dance.
 
@@ -148,6 +222,9 @@ def sample_poses(
         Fully visible views keep the board's outer squares this far inside the image.
     min_spacing_px : float
         Smallest image distance between neighbouring features.
+    aim : {"optical-axis", "line-of-sight"}, optional
+        What the tilt is measured from (see the module docstring); default the camera's
+        ``meta["pose_aim"]``, else ``"optical-axis"``.
 
     Returns
     -------
@@ -159,8 +236,13 @@ def sample_poses(
     """
     if n_views < 1:
         raise InputError(f"need at least one view, got {n_views}")
+    aim = aim or camera.meta.get("pose_aim", "optical-axis")
+    if aim not in POSE_AIMS:
+        raise InputError(f"unknown pose aim {aim!r}; use {', '.join(POSE_AIMS)}")
+    place = POSE_AIMS[aim]
     rng = np.random.default_rng(seed)
     w, h = camera.image_size
+    circle = _image_circle(camera)
     feats = board.object_points()
     x0, x1, y0, y1 = sheet_bounds(board)
     centre_b = np.array([(feats[:, 0].min() + feats[:, 0].max()) / 2, (feats[:, 1].min() + feats[:, 1].max()) / 2, 0.0])
@@ -176,7 +258,7 @@ def sample_poses(
     sheet = np.array([[x0, y0, 0], [x1, y0, 0], [x0, y1, 0], [x1, y1, 0]], dtype=float)
     board_diag = float(np.hypot(fx1 - fx0, fy1 - fy0))
     f_px = _rough_focal_px(camera)
-    img_diag = float(np.hypot(w, h))
+    img_diag = float(np.hypot(w, h)) if circle is None else min(float(np.hypot(w, h)), 2 * circle[1])
     # neighbour pairs for the spacing check
     n = board.cols
     right = np.arange(board.n_points).reshape(board.rows, n)
@@ -206,16 +288,19 @@ def sample_poses(
             tilt = np.radians(max_tilt_deg) * np.sqrt(rng.uniform(0.05, 1.0))
             R = _rotation(tilt, rng.uniform(0, 2 * np.pi), np.radians(rng.uniform(-max_roll_deg, max_roll_deg)))
             depth = board_diag * f_px / (frac * img_diag)
-            ray = camera.unproject(np.array([t * [w, h]]))[0]
-            if not np.all(np.isfinite(ray)) or ray[2] <= 0:
+            ray = camera.unproject(np.array([_target_pixel(t, (w, h), circle)]))[0]
+            if not np.all(np.isfinite(ray)):
                 continue
-            tvec = ray * (depth / ray[2]) - R @ centre_b
+            placed = place(R, ray, depth, centre_b)
+            if placed is None:
+                continue
+            R, tvec, forward = placed
             pose_try = Pose(cv2.Rodrigues(R)[0].ravel(), tvec)
             _, front = project_board_points(camera, pose_try, sheet)
-            if not front.all() or np.min((sheet @ R.T + tvec)[:, 2]) < 0.05 * depth:
+            if not front.all() or np.min((sheet @ R.T + tvec) @ forward) < 0.05 * depth:
                 continue
             px, front_f = project_board_points(camera, pose_try, feats)
-            vis = _inside(px, (w, h), 0.0) & front_f
+            vis = _inside(px, (w, h), 0.0, circle) & front_f
             if want_partial:
                 frac_vis = vis.mean()
                 if not (0.45 <= frac_vis <= 0.85):
@@ -226,7 +311,7 @@ def sample_poses(
                     continue
             else:
                 pk, fk = project_board_points(camera, pose_try, keep_in)
-                if not (fk.all() and _inside(pk, (w, h), margin_px).all()):
+                if not (fk.all() and _inside(pk, (w, h), margin_px, circle).all()):
                     continue
                 if np.min(np.linalg.norm(px[pairs[:, 0]] - px[pairs[:, 1]], axis=1)) < min_spacing_px:
                     continue

@@ -5,7 +5,10 @@ through the camera model once per camera; each pose then only intersects those r
 the board plane, shades the pattern analytically (:mod:`camchar.synth.patterns`) and
 averages the samples (box-filter antialiasing). Sensor effects follow: vignetting,
 defocus blur (applied to the supersamples, before pixel integration, as optics do),
-Gaussian sensor noise, 8-bit quantisation, optional PAL interlace and JPEG.
+Gaussian sensor noise, 8-bit quantisation, optional PAL interlace and JPEG. Samples whose
+ray the camera does not define (outside a circular fisheye's image circle) receive no light
+(0 DN before noise). Rays more than 90 degrees from the optical axis are traced like any
+other (a board beside or slightly behind the camera is seen by a fisheye of over 180 degrees).
 
 Pixel convention: the centre of pixel ``(col, row)`` is at image coordinate ``(col, row)``
 (the top-left pixel spans -0.5..0.5), the convention of :mod:`camchar.calib` and of OpenCV's
@@ -164,7 +167,7 @@ def _cos4(camera: CameraModel) -> np.ndarray:
     w, h = camera.image_size
     cc, rr = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
     rays = camera.unproject(np.stack([cc, rr], axis=-1))
-    cz = np.nan_to_num(rays[..., 2], nan=0.0)
+    cz = np.clip(np.nan_to_num(rays[..., 2], nan=0.0), 0.0, 1.0)  # no light beyond 90 degrees
     return (cz**4).astype(np.float32)
 
 
@@ -184,6 +187,10 @@ class Renderer:
         self.camera = camera
         self.n = int(supersample)
         self.rays = _sample_rays(camera, self.n)
+        w, h = camera.image_size
+        dark = ~np.isfinite(self.rays[..., 2])
+        #: ``(H, n, W, n)`` samples outside the camera's field (None when there are none)
+        self.dark = dark.reshape(h, self.n, w, self.n) if dark.any() else None
 
     def board_coordinates(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
         """Board-plane ``(x, y)`` hit by every sample ray; NaN where the ray misses.
@@ -235,6 +242,8 @@ class Renderer:
         samples = self.reflectance(board, pose)
         bg = np.float32((st.background_dn - st.black_dn) / (st.white_dn - st.black_dn))
         samples = np.where(np.isnan(samples), bg, samples)
+        if self.dark is not None:  # no light outside the image circle: 0 DN
+            samples = np.where(self.dark, np.float32(-st.black_dn / (st.white_dn - st.black_dn)), samples)
         if st.blur_px > 0:
             # Optical blur acts before the pixels integrate the light: blurring after
             # sampling would leave the aliasing of sharp edges (pixel-locking of corners).

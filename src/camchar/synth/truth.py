@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from camchar.calib import CameraModel, model_from_dict
+from camchar.synth import lenses as _lenses  # noqa: F401 - registers the "radial-lens" model for truth files
 from camchar.errors import InputError
 from camchar.synth.poses import Pose, project_board_points
 from camchar.targets import Board

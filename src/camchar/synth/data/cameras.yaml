@@ -48,3 +48,62 @@ wide:
   diagonal_fov_deg: 125.0
   k1: 0.02
   k4: 0.12
+
+# --- lenses outside the Brown / rational pinhole family (camchar.synth.lenses.RadialLens) ----
+# model: radial-lens, projection: a key of camchar.synth.lenses.PROJECTIONS (perspective,
+# stereographic, equidistant, equisolid, orthographic, kannala-brandt) with its coefficients
+# k1..k4 (kannala-brandt only). The focal length fx = fy is solved in closed form from
+# diagonal_fov_deg (half the field at the corner pixel's outer edge: f = half diagonal (px) /
+# g(fov / 2)), or from image_circle_diameter_px and field_deg (f = circle radius / g(field / 2)).
+# field_deg: the lens's full field (the image circle); rays beyond it are not imaged.
+# pose_aim: line-of-sight makes camchar.synth.poses tilt each board about the line of sight
+# to it (not about the optical axis), so boards far off the axis face the camera.
+#
+# Provenance: illustrative lenses of the kinds in Kannala and Brandt (2006), IEEE TPAMI 28(8),
+# 1335-1340 (equidistant, stereographic, equisolid and their generic polynomial); none is a
+# measured lens.
+# fisheye150: Kannala-Brandt theta_d = theta (1 + k1 theta^2 + k2 theta^4), k1 = -0.04,
+#   k2 = 0.004: about 6 % radial compression against equidistant at 75 deg; slope
+#   1 + 3 k1 t^2 + 5 k2 t^4 has its minimum 0.82 at t^2 = 3, so it is monotonic to 180 deg.
+#   OpenCV's fisheye model represents it exactly; the pinhole models cannot (corners at 75 deg).
+# fisheye185: equidistant, 185 deg image circle 740 px across inside a 1024 x 768 frame (a
+#   circular fisheye: the frame corners are dark); rays up to 92.5 deg from the axis.
+# stereographic: r = 2 f tan(theta / 2), 160 deg diagonal on 800 x 600.
+# eyecam-fisheye: the Eyecam's sensor and 92 deg diagonal field (see eyecam) with an equisolid
+#   lens r = 2 f sin(theta / 2) instead of Brown distortion (f about 614 px, 6.0 um pitch for
+#   3.66 mm): same field, a profile neither Heikkila's nor OpenCV's pinhole model holds exactly.
+
+fisheye150:
+  description: "1000x750 Kannala-Brandt fisheye, 150 deg diagonal"
+  model: radial-lens
+  projection: kannala-brandt
+  image_size: [1000, 750]
+  diagonal_fov_deg: 150.0
+  k1: -0.04
+  k2: 0.004
+  pose_aim: line-of-sight
+
+fisheye185:
+  description: "1024x768 circular equidistant fisheye, 185 deg image circle 740 px across"
+  model: radial-lens
+  projection: equidistant
+  image_size: [1024, 768]
+  field_deg: 185.0
+  image_circle_diameter_px: 740.0
+  pose_aim: line-of-sight
+
+stereographic:
+  description: "800x600 stereographic lens r = 2 f tan(theta/2), 160 deg diagonal"
+  model: radial-lens
+  projection: stereographic
+  image_size: [800, 600]
+  diagonal_fov_deg: 160.0
+  pose_aim: line-of-sight
+
+eyecam-fisheye:
+  description: "Eyecam sensor (768x576, 3.66 mm) with an equisolid lens, 92 deg diagonal"
+  model: radial-lens
+  projection: equisolid
+  image_size: [768, 576]
+  focal_length_mm: 3.66
+  diagonal_fov_deg: 92.0
