@@ -26,7 +26,7 @@ every pixel), so the simplest model that does as well is written.
 An angle polynomial need not be a radially symmetric lens: the first-order ("angle per pixel")
 model puts azimuth and inclination proportional to the column and row offsets, so a row is a
 cone of constant inclination, whose rays lie, at the image corner of the study's Eyecam file,
-about 9 degrees of azimuth away from where any radial lens would put them. No OpenCV model holds
+about 8 degrees of azimuth away from where any radial lens would put them. No OpenCV model holds
 that: the least-squares fit over the whole image ends some 45 px off at the corners, and
 trades the focal lengths for it (fx 477 px instead of 1 / 2.2e-3 = 454.5). ``hold_axis=True``
 keeps the focal lengths and the principal point at the source's axis values instead.
