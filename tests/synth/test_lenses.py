@@ -142,6 +142,22 @@ def test_fisheye185_poses_reach_the_circle_edge():
     assert max(reach) > 80.0  # boards at the edge of the circle, not only near the axis
 
 
+@pytest.mark.parametrize("name", NEW)
+def test_partial_views_cut_by_the_frame_or_circle(name):
+    cam = preset_camera(name)
+    poses = sample_poses(cam, BOARD, 6, seed=2, partial=True)
+    n_vis = [int(feature_truth(cam, BOARD, p)["visible"].sum()) for p in poses]
+    assert min(n_vis) < BOARD.n_points and max(n_vis) == BOARD.n_points
+    if name == "fisheye185":  # a board cut by the image circle shows corners beyond 90 degrees
+        theta = []
+        for p in poses:
+            t = feature_truth(cam, BOARD, p)
+            pc = BOARD.object_points()[t["visible"]] @ p.R.T + p.tvec
+            theta.append(np.degrees(np.arctan2(np.hypot(pc[:, 0], pc[:, 1]), pc[:, 2])).max())
+            assert np.all(np.isfinite(t["pixels"][t["visible"]]))
+        assert 90.0 < max(theta) <= 92.5
+
+
 def test_fisheye185_renders_beyond_90_degrees_and_dark_outside():
     cam = preset_camera("fisheye185")
     poses = sample_poses(cam, BOARD, 9, seed=1)

@@ -297,7 +297,9 @@ def sample_poses(
             R, tvec, forward = placed
             pose_try = Pose(cv2.Rodrigues(R)[0].ravel(), tvec)
             _, front = project_board_points(camera, pose_try, sheet)
-            if not front.all() or np.min((sheet @ R.T + tvec) @ forward) < 0.05 * depth:
+            # the whole sheet in front of the camera; aimed along the line of sight (fisheyes) the
+            # sheet may run out of the field (a partial view cut by the image circle)
+            if (aim == "optical-axis" and not front.all()) or np.min((sheet @ R.T + tvec) @ forward) < 0.05 * depth:
                 continue
             px, front_f = project_board_points(camera, pose_try, feats)
             vis = _inside(px, (w, h), 0.0, circle) & front_f
