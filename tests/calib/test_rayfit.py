@@ -9,8 +9,14 @@ from camchar.calib import OpenCVFisheye, PinholeBrown, PolyAngle
 from camchar.calib.diagnostics import projection_diff
 from camchar.calib.formats import read_model
 from camchar.calib.formats.imagecal import fit_polyangle
-from camchar.calib.rayfit import (PINHOLE_MAX_THETA_DEG, fit_central_model, fit_for_format, fit_to_rays,
-                                  ray_fit_error, sample_rays)
+from camchar.calib.rayfit import (
+    PINHOLE_MAX_THETA_DEG,
+    fit_central_model,
+    fit_for_format,
+    fit_to_rays,
+    ray_fit_error,
+    sample_rays,
+)
 from camchar.errors import InputError
 from camchar.synth.cameras import preset_camera
 

@@ -2,7 +2,6 @@
 
 from importlib import resources
 
-import cv2
 import numpy as np
 import pytest
 import yaml

@@ -185,6 +185,46 @@ def _target_pixel(t, size, circle):
     return centre + off
 
 
+@dataclass(frozen=True)
+class _Checks:
+    """What a candidate pose must satisfy (see :func:`sample_poses`)."""
+
+    camera: CameraModel
+    feats: np.ndarray
+    keep_in: np.ndarray
+    sheet: np.ndarray
+    pairs: np.ndarray
+    circle: tuple | None
+    margin_px: float
+    min_spacing_px: float
+    sheet_in_field: bool
+
+    def accept(self, pose: Pose, R: np.ndarray, tvec: np.ndarray, forward: np.ndarray, depth: float,
+               partial: bool) -> bool:
+        size = self.camera.image_size
+        _, front = project_board_points(self.camera, pose, self.sheet)
+        # the whole sheet in front of the camera; aimed along the line of sight (fisheyes) the
+        # sheet may run out of the field (a partial view cut by the image circle)
+        if self.sheet_in_field and not front.all():
+            return False
+        if np.min((self.sheet @ R.T + tvec) @ forward) < 0.05 * depth:
+            return False
+        px, front_f = project_board_points(self.camera, pose, self.feats)
+        pairs = self.pairs
+        if partial:
+            vis = _inside(px, size, 0.0, self.circle) & front_f
+            if not (0.45 <= vis.mean() <= 0.85):
+                return False
+            pairs = pairs[vis[pairs[:, 0]] & vis[pairs[:, 1]]]  # spacing among the visible features
+            if pairs.size == 0:
+                return False
+        else:
+            pk, fk = project_board_points(self.camera, pose, self.keep_in)
+            if not (fk.all() and _inside(pk, size, self.margin_px, self.circle).all()):
+                return False
+        return bool(np.min(np.linalg.norm(px[pairs[:, 0]] - px[pairs[:, 1]], axis=1)) >= self.min_spacing_px)
+
+
 def sample_poses(
     camera: CameraModel,
     board: Board,
@@ -266,6 +306,8 @@ def sample_poses(
         np.column_stack([right[:, :-1].ravel(), right[:, 1:].ravel()]),
         np.column_stack([right[:-1, :].ravel(), right[1:, :].ravel()]),
     ])
+    checks = _Checks(camera, feats, keep_in, sheet, pairs, circle, margin_px, min_spacing_px,
+                     sheet_in_field=aim == "optical-axis")
 
     poses = []
     for i in range(n_views):
@@ -296,27 +338,8 @@ def sample_poses(
                 continue
             R, tvec, forward = placed
             pose_try = Pose(cv2.Rodrigues(R)[0].ravel(), tvec)
-            _, front = project_board_points(camera, pose_try, sheet)
-            # the whole sheet in front of the camera; aimed along the line of sight (fisheyes) the
-            # sheet may run out of the field (a partial view cut by the image circle)
-            if (aim == "optical-axis" and not front.all()) or np.min((sheet @ R.T + tvec) @ forward) < 0.05 * depth:
+            if not checks.accept(pose_try, R, tvec, forward, depth, want_partial):
                 continue
-            px, front_f = project_board_points(camera, pose_try, feats)
-            vis = _inside(px, (w, h), 0.0, circle) & front_f
-            if want_partial:
-                frac_vis = vis.mean()
-                if not (0.45 <= frac_vis <= 0.85):
-                    continue
-                # spacing among the visible features
-                pv = pairs[vis[pairs[:, 0]] & vis[pairs[:, 1]]]
-                if pv.size == 0 or np.min(np.linalg.norm(px[pv[:, 0]] - px[pv[:, 1]], axis=1)) < min_spacing_px:
-                    continue
-            else:
-                pk, fk = project_board_points(camera, pose_try, keep_in)
-                if not (fk.all() and _inside(pk, (w, h), margin_px, circle).all()):
-                    continue
-                if np.min(np.linalg.norm(px[pairs[:, 0]] - px[pairs[:, 1]], axis=1)) < min_spacing_px:
-                    continue
             pose = pose_try
             break
         if pose is None:
