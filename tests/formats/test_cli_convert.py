@@ -71,7 +71,8 @@ def test_imagecal_to_opencv_states_the_error(tmp_path):
     fs = cv2.FileStorage(str(out), cv2.FILE_STORAGE_READ)
     K = fs.getNode("camera_matrix").mat()
     fs.release()
-    assert K[0, 0] == pytest.approx(1 / 2.2e-3, rel=0.06) and K[1, 1] == pytest.approx(1 / 2.3e-3, rel=0.06)
+    # by default the axis values are held: the study's angle per pixel, fx = 1 / 2.2e-3, fy = 1 / 2.3e-3
+    assert K[0, 0] == pytest.approx(1 / 2.2e-3, rel=1e-6) and K[1, 1] == pytest.approx(1 / 2.3e-3, rel=1e-6)
     assert cam.to_dict()["params"] == pytest.approx(w["fitted"]["params"])
     head = out.read_text().splitlines()[:4]
     assert head[0].startswith("%YAML") and any(f"max {e['max_px']:.3g} px" in h for h in head)

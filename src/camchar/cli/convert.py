@@ -44,8 +44,10 @@ def convert(
     lens: str = typer.Option("auto", "--lens",
                              help="Lens model fitted when the input cannot be written as --to opencv/ros/mrcal: auto, "
                                   "pinhole-brown (brown), opencv-rational (rational) or opencv-fisheye (fisheye)."),
-    hold_axis: bool = typer.Option(False, "--hold-axis",
-                                   help="With a lens fit: keep fx fy cx cy at the input's values on its axis."),
+    hold_axis: bool = typer.Option(True, "--hold-axis/--free-axis",
+                                   help="With a lens fit: keep fx fy cx cy at the input's values on its axis (the "
+                                        "angle per pixel there, as the study's ruler method measures it), or fit "
+                                        "them too (least squares over the whole image)."),
     step: float = typer.Option(8.0, "--step", help="Grid spacing (px) of the rays a lens model is fitted to."),
     src_format: Optional[str] = typer.Option(None, "--from", help="Input format (default: sniffed)."),
     force: bool = typer.Option(False, "--force", help="Overwrite OUT."),
