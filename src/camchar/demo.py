@@ -9,11 +9,14 @@ SYNOPSIS
     print(outcome.report, [s.line() for s in outcome.skipped])
 
 Everything runs on synthetic data generated on the fly, through the library functions the
-commands use: an eyecam-like camera (the ``eyecam`` synth preset) photographs a chessboard set
-(9 x 6, 26 mm) and an asymmetric dot-grid set (4 x 11 circles); the images are rendered
+commands use: the study's 92-degree Eyecam with a lens outside the Brown family (the
+``eyecam-fisheye`` synth preset, equisolid) photographs a chessboard set (9 x 6, 26 mm), so the
+data choose the models; the Brown-model ``eyecam`` preset an asymmetric dot-grid set (4 x 11
+circles); the images are rendered
 (``camchar.synth.render_calibration_set``), detected with two worker processes
 (``camchar.detect.detect_images``, ``detections.json``), calibrated with heikkila, poly1, poly3,
-opencv5 and mrcal-splined (the last only where mrcal takes the board) and exported
+opencv5, mrcal-splined (the last only where mrcal takes the board) and whatever the data add (a
+wide lens: fisheye and higher polynomial orders) and exported
 (``camchar.calib.export.export_models``) into ``DIR/calibration`` and ``DIR/calibration-dots``.
 Experiment-2 LED images are rendered for the ``eyecam`` and ``consumer`` colour presets and
 analysed together into ``DIR/colour/colour.json``; an LED is chosen for :data:`MISSION` with the
@@ -57,9 +60,12 @@ class DemoOutcome:
 #: Calibration sets: output folder -> (board, seed offset). The dot grid is OpenCV's asymmetric
 #: circle grid: a symmetric dot grid reads the same after a half turn, and one flipped view
 #: poisons a fit (camchar.detect cannot always tell); the asymmetric layout has no such twin.
+#: The chessboard set is seen through ``eyecam-fisheye``: the study's 92-degree Eyecam with a true
+#: lens that is not the Brown model Heikkilä's and OpenCV's fits use (equisolid), so the model
+#: choice is a real one; the dot grid through the Brown-model ``eyecam``.
 CALIB_SETS = {
-    "calibration": (("chessboard", 9, 6, 0.026), 1),
-    "calibration-dots": (("acircles", 4, 11, 0.02), 2),
+    "calibration": (("chessboard", 9, 6, 0.026), 1, "eyecam-fisheye"),
+    "calibration-dots": (("acircles", 4, 11, 0.02), 2, "eyecam"),
 }
 #: Models fitted to each set (mrcal-splined adds the mrcal projection-uncertainty map).
 CALIB_MODELS = ("heikkila", "poly1", "poly3", "opencv5", "mrcal-splined")
@@ -74,10 +80,10 @@ def _calibration(out: Path, name: str, quick: bool, seed: int, log) -> None:
     from camchar.synth import preset_camera, render_calibration_set
     from camchar.targets import Board
 
-    spec, offset = CALIB_SETS[name]
+    spec, offset, camera = CALIB_SETS[name]
     board = Board(*spec)
     n = 8 if quick else 16
-    cam = preset_camera("eyecam")
+    cam = preset_camera(camera)
     images = out / "images"
     t0 = time.perf_counter()
     render_calibration_set(cam, board, n, seed + offset, images, force=True)
@@ -90,10 +96,12 @@ def _calibration(out: Path, name: str, quick: bool, seed: int, log) -> None:
     t2 = time.perf_counter()
     data, rejected = from_detections(dets, "detections.json")
     data.meta["source"] = (f"{len(dets.views)} rendered images of a {board.pattern} {board.cols} x {board.rows} "
-                           f"board through the synthetic eyecam (camchar demo, seed {seed + offset}), "
+                           f"board through the synthetic {camera} (camchar demo, seed {seed + offset}), "
                            "detected by camchar.detect")
     models = CALIB_MODELS if not quick else CALIB_MODELS[:4]
-    res = calibrate(data, models, rejected=rejected, n_views_total=len(dets.views), cross_validate=not quick)
+    # the data may add models (a wide lens: fisheye, higher polynomial orders), as camchar calibrate
+    res = calibrate(data, models, rejected=rejected, n_views_total=len(dets.views), cross_validate=not quick,
+                    auto=True, workers=2)
     export_models(res, out, force=True)  # every format each model can be written in, as camchar calibrate
     res.save(out / "calibration.json", force=True)
     log(f"  {name}: rendered {n} views in {t1 - t0:.1f} s, detected in {t2 - t1:.1f} s, "
