@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -25,7 +26,7 @@ from camchar.calib.bundle import synthetic_data
 from camchar.calib.calibrate import calibrate
 from camchar.calib.geometry import rotation_matrix
 from camchar.calib.polyfit import poly_from_model
-from camchar.calib.uncertainty import _State, _covariances, _mrcal_inputs, uncertainty_summary
+from camchar.calib.uncertainty import _State, _covariances, _dq_db, _mrcal_inputs, uncertainty_summary
 from camchar.targets import Board
 
 BOARD = Board("chessboard", 9, 6, 0.026)
@@ -107,6 +108,7 @@ def monte_carlo(name, trials=TRIALS, n_views=20):
     q = query_pixels(truth)
     got = {d: [] for d in (dist, np.inf)}
     pred = {d: [] for d in (dist, np.inf)}
+    intr = {d: [] for d in (dist, np.inf)}  # the intrinsics alone, through FitResult.cov (no poses)
     t_fit = 0.0
     for t in range(trials):
         data = synthetic_data(truth, BOARD, poses, noise_px=NOISE_PX, seed=100 + t, names=vnames)
@@ -118,6 +120,10 @@ def monte_carlo(name, trials=TRIALS, n_views=20):
         for d in got:
             got[d].append(reprojected(truth, poses, vnames, fit, q, d))
             pred[d].append(_covariances(fit, q, d, st))
+            G, _ = _dq_db(fit, q, d)
+            nf = int(fit.free.sum())
+            cf = fit.cov[np.ix_(fit.free, fit.free)]
+            intr[d].append(np.einsum("nik,kl,njl->nij", G[:, :, :nf], cf, G[:, :, :nf]))
     print(f"  {name:9s} truth {truth.name} {truth.image_size[0]}x{truth.image_size[1]}, {n_views} views, "
           f"{NOISE_PX} px noise, {trials} trials (fit {t_fit / trials * 1e3:.0f} ms each); "
           f"working distance {dist:.3f} m")
@@ -133,6 +139,9 @@ def monte_carlo(name, trials=TRIALS, n_views=20):
         label = f"{d:.3f} m" if np.isfinite(d) else "infinity"
         cells = ", ".join(f"{n} {p:.3f}/{e:.3f} ({100 * (r - 1):+.0f}%)" for n, p, e, r in zip(NAMES, prd, emp, ratio))
         print(f"    at {label:8s} predicted/Monte-Carlo px: {cells}")
+        io = worst(np.nanmean(np.array(intr[d]), axis=0)) / emp
+        print(f"    {'':11s} intrinsics alone (FitResult.cov, poses left out) / Monte-Carlo: "
+              + ", ".join(f"{n} {100 * (r - 1):+.0f}%" for n, r in zip(NAMES, io)))
     verdict = "OK" if worst_ratio <= 0.2 else "FAIL"
     print(f"    largest |predicted / Monte-Carlo - 1| = {100 * worst_ratio:.1f} % (target <= 20 %) {verdict}")
     return worst_ratio
@@ -165,6 +174,50 @@ def against_mrcal(name, n_views=20):
     return fit
 
 
+REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real" / "opencv-stereo-9x6"
+
+
+def real_set():
+    """The datasheet figure on real photos: OpenCV's stereo-sample left camera (14 views, 9x6
+    corners, 30 mm squares), every model; mrcal's own figure beside the mrcal fits'."""
+    import cv2
+
+    from camchar.calib.inputs import from_detections
+    from camchar.detect import Detection, DetectionSet
+
+    if not REAL.is_dir():
+        print(f"== Real photos: {REAL} not present, skipped")
+        return
+    board = Board("chessboard", 9, 6, 0.030)
+    views = []
+    for p in sorted(REAL.glob("left*.jpg")):
+        img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+        ok, corners = cv2.findChessboardCornersSB(img, (9, 6))
+        views.append(Detection(p.name, "found", image_size=(img.shape[1], img.shape[0]), ids=np.arange(54),
+                               pixels=corners.reshape(-1, 2), object_points=board.object_points()) if ok else
+                     Detection(p.name, "not-found", reason="findChessboardCornersSB failed"))
+    data, rejected = from_detections(DetectionSet(board, views), str(REAL))
+    names = ["heikkila", "poly3", "opencv5", "opencv8", "fisheye", "mrcal-opencv8", "mrcal-splined"]
+    res = calibrate(data, names, rejected=rejected, cross_validate=False)
+    print(f"== Real photos: opencv-stereo-9x6 left, {data.n_views} views; worst-direction 1-sigma px "
+          "(centre / max of the 4 corners)")
+    for name, fit in res.fits.items():
+        t0 = time.perf_counter()
+        s = uncertainty_summary(fit)
+        dt = time.perf_counter() - t0
+        a, b = s["at_distance"], s["at_infinity"]
+        line = (f"  {name:14s} at {s['distance_m']:.3f} m: {a['centre_px']:.3f} / {a['corner_max_px']:.3f}; "
+                f"at infinity: {b['centre_px']:.3f} / {b['corner_max_px']:.3f}  ({dt * 1e3:.0f} ms)")
+        mr = fit.extra.get("uncertainty", {})
+        if "stdev_px" in mr:  # mrcal's own map at infinity, kept by the fit (grid includes the corners)
+            g = np.array(mr["grid_px"])
+            sd = np.array([np.nan if v is None else v for v in mr["stdev_px"]])
+            w, h = fit.model.image_size
+            corner = [sd[np.flatnonzero((g[:, 0] == c) & (g[:, 1] == r))[0]] for c in (0, w - 1) for r in (0, h - 1)]
+            line += f"; mrcal's own at infinity: corner max {np.nanmax(corner):.3f}"
+        print(line)
+
+
 def timing(fits):
     print("== Runtime of uncertainty_summary (median of 5; centre + 4 corners, working distance and infinity)")
     for name, fit in fits.items():
@@ -184,6 +237,9 @@ def main():
         monte_carlo(name)
     if MODELS:
         return
+    if "--real" in sys.argv:
+        real_set()
+        return
     print("== Against mrcal.projection_uncertainty (mean-pcam, worstdirection-stdev) on the same fits")
     fits = {}
     for name in ("mrcal-opencv8",) + (() if QUICK else ("mrcal-splined",)):
@@ -194,6 +250,7 @@ def main():
         data.meta["board"] = BOARD
         fits[name] = calibrate(data, [name], cross_validate=False).fits[name]
     timing(fits)
+    real_set()
     print(f"(total {time.perf_counter() - t_start:.0f} s)")
 
 

@@ -16,8 +16,12 @@ over the state ``b`` = (free intrinsics, the six pose parameters of each view), 
 ``Var(b) = s^2 (J^T J)^-1`` with ``s^2 = SSR / (m - n)``; for mrcal's fits, whose cost also
 holds regularisation terms, ``Var(b) = s^2 A^-1 J_obs^T J_obs A^-1`` with
 ``A = J_obs^T J_obs + J_reg^T J_reg`` and mrcal's own noise estimate (the variance of the
-board residuals), as mrcal computes it. At infinity only the rotations act (the point is a
-direction). The reported figure is mrcal's ``worstdirection-stdev``: the square root of the
+board residuals), as mrcal computes it. The poses' part matters: ``FitResult.cov`` (the
+intrinsics marginalised over the poses) alone misses the correlation between the intrinsics
+and the poses that the averaged frames carry. The normal matrix is solved in its arrow form,
+the 6x6 pose blocks eliminated (Schur complement onto the intrinsics, as in the fit), so the
+cost grows linearly with the number of views. At infinity only the rotations act (the point
+is a direction). The reported figure is mrcal's ``worstdirection-stdev``: the square root of the
 largest eigenvalue of the 2x2 ``Var(q)``, in pixels.
 
 This is the *sampling* uncertainty of the calibration (what more or better views would
