@@ -9,8 +9,10 @@ refit model: the worst-direction standard deviation of those pixels over the tri
 the predicted one (the mean of the trials' predicted 2x2 covariances). Target: within 20 %.
 (2) mrcal: the mrcal fits' prediction against ``mrcal.projection_uncertainty`` on the same
 optimisation inputs. Target: within 10 %. (3) Runtime of ``uncertainty_summary`` per model.
+(4) The datasheet figure on a real photo set (every model), when ``../shared/data/real`` is there.
+A full run takes about 15 minutes on a busy 2-core machine (``--quick``: 20 trials).
 
-    .venv/bin/python benchmarks/bench_uncertainty.py [--trials N] [--quick]
+    .venv/bin/python benchmarks/bench_uncertainty.py [--trials N] [--quick] [--models a,b] [--real]
 """
 
 from __future__ import annotations
@@ -177,6 +179,10 @@ def against_mrcal(name, n_views=20):
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real" / "opencv-stereo-9x6"
 
 
+def _fmt(x):
+    return "n/a" if x is None else f"{x:.3f}"
+
+
 def real_set():
     """The datasheet figure on real photos: OpenCV's stereo-sample left camera (14 views, 9x6
     corners, 30 mm squares), every model; mrcal's own figure beside the mrcal fits'."""
@@ -206,8 +212,11 @@ def real_set():
         s = uncertainty_summary(fit)
         dt = time.perf_counter() - t0
         a, b = s["at_distance"], s["at_infinity"]
-        line = (f"  {name:14s} at {s['distance_m']:.3f} m: {a['centre_px']:.3f} / {a['corner_max_px']:.3f}; "
-                f"at infinity: {b['centre_px']:.3f} / {b['corner_max_px']:.3f}  ({dt * 1e3:.0f} ms)")
+        line = (f"  {name:14s} at {s['distance_m']:.3f} m: {_fmt(a['centre_px'])} / {_fmt(a['corner_max_px'])}; "
+                f"at infinity: {_fmt(b['centre_px'])} / {_fmt(b['corner_max_px'])}  ({dt * 1e3:.0f} ms)")
+        missing = [k for k, v in a["corners_px"].items() if v is None]
+        if missing:
+            line += f"; no ray at {', '.join(missing)}"
         mr = fit.extra.get("uncertainty", {})
         if "stdev_px" in mr:  # mrcal's own map at infinity, kept by the fit (grid includes the corners)
             g = np.array(mr["grid_px"])
@@ -232,13 +241,13 @@ def timing(fits):
 
 def main():
     t_start = time.perf_counter()
+    if "--real" in sys.argv:
+        real_set()
+        return
     print("== Predicted projection uncertainty against Monte-Carlo scatter (predicted/empirical worst-direction 1-sigma)")
     for name in MODELS or TRUTHS:
         monte_carlo(name)
     if MODELS:
-        return
-    if "--real" in sys.argv:
-        real_set()
         return
     print("== Against mrcal.projection_uncertainty (mean-pcam, worstdirection-stdev) on the same fits")
     fits = {}
