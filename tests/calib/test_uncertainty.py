@@ -16,7 +16,7 @@ from camchar.calib.uncertainty import (
     _dq_db, projection_uncertainty, state_covariance, uncertainty_map, uncertainty_summary, working_distance)
 from camchar.errors import InputError
 
-from .synthcal import BOARD, make_data, random_poses
+from synthcal import BOARD, make_data, random_poses
 
 CAM = PinholeBrown((640, 480), fx=500.0, fy=502.0, cx=321.0, cy=238.0, k1=-0.2, k2=0.05)
 
