@@ -176,10 +176,26 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None, 
     if fitted.kind == "angle":
         extra["ifov_rad_per_px"] = {"azimuth": float(fitted.model.params[0]),
                                     "inclination": float(fitted.model.params[fitted.model.n_terms + 1])}
-    return FitResult(name=name, model=fitted.model, poses=fitted.poses, data=fitted.data, kind=fitted.kind,
+    fr = FitResult(name=name, model=fitted.model, poses=fitted.poses, data=fitted.data, kind=fitted.kind,
                      free=fitted.free, residual_px=rpx, residual_rad=rrad, cov=cov, sigma2=sigma2,
                      outliers=list(outliers or []), warnings=warns, cv_rms_px=cv, cv_folds=nf, fit_time_s=fit_time,
                      files={}, extra=extra)
+    _add_uncertainty(fr)
+    return fr
+
+
+def _add_uncertainty(fr: FitResult) -> None:
+    """The fit's projection uncertainty (map and centre/corner summary) into ``fr.extra``; mrcal's
+    own map, where the fit made one, is kept beside it as ``uncertainty_mrcal``."""
+    from camchar.calib.uncertainty import uncertainty_record
+
+    if "uncertainty" in fr.extra:
+        fr.extra["uncertainty_mrcal"] = fr.extra.pop("uncertainty")
+    try:
+        with np.errstate(all="ignore"):
+            fr.extra["uncertainty"] = uncertainty_record(fr)
+    except (InputError, np.linalg.LinAlgError, ValueError) as e:
+        fr.extra["uncertainty"] = {"error": f"{type(e).__name__}: {e}"}
 
 
 def _summary_row(fr: FitResult) -> dict:

@@ -68,7 +68,7 @@ from camchar.calib.bundle import _residual_blocks, _view_gram
 from camchar.calib.geometry import rotation_matrix, transform_jacobian, transform_points
 from camchar.errors import InputError
 
-__all__ = ["projection_uncertainty", "uncertainty_map", "uncertainty_summary", "working_distance",
+__all__ = ["projection_uncertainty", "uncertainty_map", "uncertainty_summary", "uncertainty_record", "working_distance",
            "state_covariance", "PRIORS"]
 
 WHAT = "worstdirection-stdev"
@@ -479,3 +479,46 @@ def uncertainty_summary(fit, distance_m: float | None = None) -> dict:
     return {"what": WHAT, "method": METHOD, "distance_m": float(d),
             "distance_source": "median board distance" if distance_m is None else "given",
             "at_distance": _at(near), "at_infinity": _at(far)}
+
+
+def uncertainty_record(fit, grid: tuple[int, int] = (16, 12), distance_m: float | None = None) -> dict:
+    """What ``calibration.json`` keeps of a fit's projection uncertainty (JSON-ready).
+
+    The map over a ``grid`` at the working distance (``grid_px`` ``(M, 2)`` and ``stdev_px``
+    ``(M,)``, None where a pixel has no ray, with its median and largest value) and the
+    :func:`uncertainty_summary` (centre and corners, at the working distance and at infinity),
+    from one state covariance.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from camchar.calib import PinholeBrown
+    >>> from camchar.calib.bundle import Fitted, synthetic_data, fit_bundle
+    >>> from camchar.targets import Board
+    >>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0)
+    >>> poses = np.array([[0.3, -0.2, 0.0, -0.1, -0.07, 0.5], [-0.3, 0.2, 0.1, -0.1, -0.07, 0.6],
+    ...                   [0.1, 0.4, 0.0, -0.1, -0.07, 0.5]])
+    >>> data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses, noise_px=0.2)
+    >>> free = np.array([True] * 4 + [False] * 5)
+    >>> m, ps, _ = fit_bundle(cam, poses, data, free=free)
+    >>> r = uncertainty_record(Fitted(m, ps, data, "pixel", free), grid=(5, 4))
+    >>> len(r["grid_px"]), r["summary"]["at_distance"]["centre_px"] <= r["max_px"]
+    (20, True)
+    """
+    nx, ny = (int(g) for g in grid)
+    w, h = fit.model.image_size
+    cols, rows = np.linspace(0, w - 1, nx), np.linspace(0, h - 1, ny)
+    grid_px = np.stack(np.meshgrid(cols, rows), axis=-1).reshape(-1, 2)
+    pix = np.array([[(w - 1) / 2, (h - 1) / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]], float)
+    d = _distance(fit, distance_m)
+    st = _State(fit)
+    sd = _worst_direction(_covariances(fit, np.concatenate([grid_px, pix]), d, st))
+    far = _worst_direction(_covariances(fit, pix, np.inf, st))
+    grid_sd, near = sd[:-5], sd[-5:]
+    fin = grid_sd[np.isfinite(grid_sd)]
+    summary = {"what": WHAT, "method": METHOD, "distance_m": float(d),
+               "distance_source": "median board distance" if distance_m is None else "given",
+               "at_distance": _at(near), "at_infinity": _at(far)}
+    return {"what": WHAT, "method": METHOD, "distance_m": float(d), "grid_px": grid_px.tolist(),
+            "stdev_px": [_f(v) for v in grid_sd], "median_px": _f(np.median(fin)) if fin.size else None,
+            "max_px": _f(fin.max()) if fin.size else None, "summary": summary}
