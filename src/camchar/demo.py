@@ -9,10 +9,10 @@ SYNOPSIS
     print(outcome.report, [s.line() for s in outcome.skipped])
 
 Everything runs on synthetic data generated on the fly, through the library functions the
-commands use: the study's 92-degree Eyecam with a lens outside the Brown family (the
-``eyecam-fisheye`` synth preset, equisolid) photographs a chessboard set (9 x 6, 26 mm), so the
-data choose the models; the Brown-model ``eyecam`` preset an asymmetric dot-grid set (4 x 11
-circles); the images are rendered
+commands use: a 150-degree fisheye outside the pinhole-distortion family (the ``fisheye150``
+synth preset, Kannala-Brandt) photographs a chessboard set (9 x 6, 26 mm), so the data choose the
+wide models; the study's eyecam (``eyecam`` preset) an asymmetric dot-grid set (4 x 11 circles);
+the images are rendered
 (``camchar.synth.render_calibration_set``), detected with two worker processes
 (``camchar.detect.detect_images``, ``detections.json``), calibrated with heikkila, poly1, poly3,
 opencv5, mrcal-splined (the last only where mrcal takes the board) and whatever the data add (a
@@ -20,7 +20,7 @@ wide lens: fisheye and higher polynomial orders) and exported
 (``camchar.calib.export.export_models``) into ``DIR/calibration`` and ``DIR/calibration-dots``.
 Experiment-2 LED images are rendered for the ``eyecam`` and ``consumer`` colour presets and
 analysed together into ``DIR/colour/colour.json``; an LED is chosen for :data:`MISSION` with the
-angle per pixel of the chessboard calibration's recommended model (``DIR/visibility``); then the
+angle per pixel of the eyecam calibration's recommended model (``DIR/visibility``); then the
 report is built from those files only (``DIR/report.pdf``). ``quick`` renders 8 views per set
 and skips cross-validation and mrcal (for tests).
 
@@ -60,13 +60,16 @@ class DemoOutcome:
 #: Calibration sets: output folder -> (board, seed offset). The dot grid is OpenCV's asymmetric
 #: circle grid: a symmetric dot grid reads the same after a half turn, and one flipped view
 #: poisons a fit (camchar.detect cannot always tell); the asymmetric layout has no such twin.
-#: The chessboard set is seen through ``eyecam-fisheye``: the study's 92-degree Eyecam with a true
-#: lens that is not the Brown model Heikkilä's and OpenCV's fits use (equisolid), so the model
-#: choice is a real one; the dot grid through the Brown-model ``eyecam``.
+#: The chessboard set is seen through ``fisheye150``, a 150-degree Kannala-Brandt lens that the
+#: pinhole-distortion fits (Heikkilä's, OpenCV's) cannot hold, so the data choose the wide models
+#: and the model choice is a real one; the dot grid through the study's ``eyecam``, whose angle
+#: per pixel the LED choice uses.
 CALIB_SETS = {
-    "calibration": (("chessboard", 9, 6, 0.026), 1, "eyecam-fisheye"),
+    "calibration": (("chessboard", 9, 6, 0.026), 1, "fisheye150"),
     "calibration-dots": (("acircles", 4, 11, 0.02), 2, "eyecam"),
 }
+#: The calibration whose recommended model gives the LED choice its angle per pixel.
+VISIBILITY_CALIBRATION = "calibration-dots"
 #: Models fitted to each set (mrcal-splined adds the mrcal projection-uncertainty map).
 CALIB_MODELS = ("heikkila", "poly1", "poly3", "opencv5", "mrcal-splined")
 
@@ -131,7 +134,7 @@ def _colour(out: Path, quick: bool, seed: int, log) -> None:
 
 
 def _camera_model_file(cal_dir: Path) -> Path | None:
-    """The recommended model of the demo's chessboard calibration, as a file ``led choose`` reads."""
+    """The recommended model of a demo calibration, as a file ``led choose`` reads."""
     import json
 
     f = cal_dir / "calibration.json"
@@ -152,9 +155,9 @@ def _visibility(out: Path, quick: bool, seed: int, log) -> None:
     from camchar.atmosphere.visibility import visibility_report, write_visibility
 
     cam = get_camera("eyecam")
-    model = _camera_model_file(out.parent / "calibration")
+    model = _camera_model_file(out.parent / VISIBILITY_CALIBRATION)
     if model is None:
-        raise RuntimeError("no calibrated camera model in calibration/ (the calibration step failed), "
+        raise RuntimeError(f"no calibrated camera model in {VISIBILITY_CALIBRATION}/ (the calibration step failed), "
                            "so the angle per pixel would not be this camera's")
     cam = camera_from_calibration(cam, model)
     log(f"  visibility: angle per pixel {cam.ifov_rad[0] * 1e3:.3f} x {cam.ifov_rad[1] * 1e3:.3f} mrad "

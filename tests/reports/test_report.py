@@ -200,7 +200,9 @@ def test_demo_runs_every_step_and_reports_every_section(tmp_path):
 
     cam = v["inputs"]["camera"]
     assert cam["ifov_source"].startswith("calibration ")
-    model = read_model(out / "calibration" / cam["ifov_source"].split(" ", 1)[1])
+    from camchar.demo import VISIBILITY_CALIBRATION
+
+    model = read_model(out / VISIBILITY_CALIBRATION / cam["ifov_source"].split(" ", 1)[1])
     c0 = (np.array(model.image_size) - 1) / 2
     rays = model.unproject(np.array([c0, c0 + [1.0, 0.0]]))
     assert np.isclose(np.arccos(rays[0] @ rays[1] / np.linalg.norm(rays[0]) / np.linalg.norm(rays[1])),
