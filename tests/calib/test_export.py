@@ -55,9 +55,9 @@ def test_export_writes_all_formats_and_records_the_approximation(tmp_path, resul
     # calibration.json carries it
     result.save(out / "calibration.json", force=True)
     d = load_calibration(out / "calibration.json")
-    assert d["models"]["heikkila"]["imagecal_approximation"][0]["order"] == 3
-    assert d["models"]["poly3"]["imagecal_approximation"] is None
-    assert d["models"]["opencv5"]["files"]["imagecal_poly1"] == "opencv5.poly1.imagecal.txt"
+    assert d.models["heikkila"].imagecal_approximation[0].order == 3
+    assert d.models["poly3"].imagecal_approximation is None
+    assert d.models["opencv5"].files["imagecal_poly1"] == "opencv5.poly1.imagecal.txt"
 
 
 def test_export_refuses_to_overwrite_and_writes_nothing(tmp_path, result):

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from camchar.cli import app
 from camchar.reports import build_report
 from camchar.reports.colour import msm
-from camchar.reports.visibility import fmt_range
+from camchar.reports.format import fmt_range
 
 runner = CliRunner()
 

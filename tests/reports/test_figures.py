@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from camchar.calib import PinholeBrown
-from camchar.reports.figures import best_rotation, coverage_grid, distortion_field, model_difference
+from camchar.reports.figures import coverage_grid, distortion_field, model_difference
 
 
 def test_coverage_grid_counts_cells():
@@ -55,12 +55,3 @@ def test_model_difference_map_gives_calibration_json_numbers():
     assert np.isclose(np.nanmax(d), ref["max_px"], rtol=1e-9)
     assert np.isclose(np.nanmax(d[inside]), ref["max_observed_px"], rtol=1e-9)
     assert ref["max_px"] > ref["max_observed_px"] + 1  # extrapolation differs, so the two are told apart
-
-
-def test_best_rotation_recovers_a_known_rotation():
-    rng = np.random.default_rng(0)
-    a = rng.normal(size=(50, 3))
-    a /= np.linalg.norm(a, axis=1, keepdims=True)
-    th = 0.3
-    R = np.array([[np.cos(th), 0, np.sin(th)], [0, 1, 0], [-np.sin(th), 0, np.cos(th)]])
-    assert np.allclose(best_rotation(a, a @ R.T), R, atol=1e-12)

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from camchar.cli import app
 from camchar.reports import build_report, load_results
-from camchar.reports.sections import fmt_num, fmt_px, fmt_std
+from camchar.reports.format import fmt_num, fmt_px, fmt_std
 
 runner = CliRunner()
 
@@ -207,3 +207,13 @@ def test_demo_runs_every_step_and_reports_every_section(tmp_path):
                       cam["ifov_rad"][0], rtol=1e-6)
     r = runner.invoke(app, ["demo", "--out", str(out), "--quick"])
     assert r.exit_code == 2 and "--force" in r.output
+
+
+def test_cli_refuses_when_the_only_input_is_corrupt(results_dir, tmp_path):
+    p = results_dir / "calibration" / "calibration.json"
+    p.write_text('{"schema": "camchar.calibration/1", "image_size": [320, 240]')
+    out = tmp_path / "r.pdf"
+    r = runner.invoke(app, ["report", str(results_dir), "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    assert "calibration.json" in r.output and "not valid JSON" in r.output
+    assert not out.exists() and not list(tmp_path.glob(".r.pdf.*"))

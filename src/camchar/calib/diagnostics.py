@@ -29,7 +29,8 @@ import numpy as np
 
 from camchar.calib.geometry import kabsch_rotation, rotation_matrix
 
-__all__ = ["observability_warnings", "projection_diff", "corner_coverage", "board_tilts_deg"]
+__all__ = ["observability_warnings", "projection_diff", "projection_diff_map", "corner_coverage", "board_tilts_deg",
+           "observed_cells"]
 
 
 def board_tilts_deg(poses: np.ndarray) -> np.ndarray:
@@ -82,7 +83,14 @@ def observability_warnings(model, poses, data, cov, corr, min_tilt_deg: float = 
     return out
 
 
-def _occupied(q, observed, image_size, cells=10):
+def observed_cells(q, observed, image_size, cells=10):
+    """Which pixels ``q`` fall in a cell (of a ``cells`` x ``cells`` image grid) holding an observation.
+
+    Examples
+    --------
+    >>> observed_cells(np.array([[5.0, 5.0], [95.0, 95.0]]), np.array([[1.0, 1.0]]), (100, 100)).tolist()
+    [True, False]
+    """
     w, h = image_size
 
     def cell(p):
@@ -91,8 +99,11 @@ def _occupied(q, observed, image_size, cells=10):
         return r * cells + c
 
     occ = np.zeros(cells * cells, bool)
-    occ[cell(observed)] = True
-    return occ[cell(q)]
+    occ[cell(np.asarray(observed, float).reshape(-1, 2))] = True
+    return occ[cell(np.asarray(q, float).reshape(-1, 2))]
+
+
+
 
 
 def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.ndarray | None = None,
@@ -115,30 +126,13 @@ def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.n
     ``rays``: a dict kept by the caller across calls, so each model's grid is unprojected once
     when many pairs are compared (keyed by model identity and grid step).
     """
-    q = a.pixel_grid(step_px)
-
-    def unproject(m):
-        if rays is None or m.image_size != a.image_size:
-            return m.unproject(q)
-        key = (id(m), step_px)
-        if key not in rays:
-            rays[key] = (m, m.unproject(q))  # the model is kept so its id stays its own
-        return rays[key][1]
-
-    ra, rb = unproject(a), unproject(b)
-    ok = np.all(np.isfinite(ra), axis=1) & np.all(np.isfinite(rb), axis=1)
+    q, e, inside, R, n_ok = _diff_on_grid(a, b, step_px, rotate, observed, rays)
     nan = float("nan")
-    if ok.sum() < 3:
+    if R is None:
         return {"max_px": nan, "rms_px": nan, "max_observed_px": nan, "rms_observed_px": nan,
-                "rotation_deg": nan, "valid": int(ok.sum())}
-    inside = _occupied(q, observed, a.image_size) if observed is not None and len(observed) else np.ones(len(q), bool)
-    fit_on = ok & inside if (ok & inside).sum() >= 3 else ok
-    R = kabsch_rotation(ra[fit_on], rb[fit_on]) if rotate else np.eye(3)
-    qb = b.project(ra[ok] @ R.T)
-    e = np.linalg.norm(qb - q[ok], axis=1)
+                "rotation_deg": nan, "valid": n_ok}
     fin = np.isfinite(e)
-    ins = inside[ok] & fin
-    e_all, e_in = e[fin], e[ins]
+    e_all, e_in = e[fin], e[inside & fin]
     ang = float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))))
 
     def mx(v):
@@ -151,3 +145,43 @@ def projection_diff(a, b, step_px: int = 16, rotate: bool = True, observed: np.n
             "max_observed_px": mx(e_in) if observed is not None else nan,
             "rms_observed_px": rms(e_in) if observed is not None else nan,
             "rotation_deg": ang, "valid": int(e_all.size)}
+
+
+def projection_diff_map(a, b, step_px: int = 16, rotate: bool = True, observed: np.ndarray | None = None):
+    """The pixel differences that :func:`projection_diff` summarises, at each point of its grid.
+
+    Returns
+    -------
+    grid : (M, 2) ndarray
+        ``a.pixel_grid(step_px)``.
+    diff_px : (M,) ndarray
+        NaN where either model is undefined.
+    inside : (M,) ndarray of bool
+        Grid points in observed cells of a 10 x 10 image grid (all True without ``observed``).
+    """
+    q, e, inside, _, _ = _diff_on_grid(a, b, step_px, rotate, observed, None)
+    return q, e, inside
+
+
+def _diff_on_grid(a, b, step_px, rotate, observed, rays):
+    """Grid, differences, observed mask, fitted rotation (None if < 3 valid points), valid count."""
+    q = a.pixel_grid(step_px)
+
+    def unproject(m):
+        if rays is None or m.image_size != a.image_size:
+            return m.unproject(q)
+        key = (id(m), step_px)
+        if key not in rays:
+            rays[key] = (m, m.unproject(q))  # the model is kept so its id stays its own
+        return rays[key][1]
+
+    ra, rb = unproject(a), unproject(b)
+    ok = np.all(np.isfinite(ra), axis=1) & np.all(np.isfinite(rb), axis=1)
+    e = np.full(len(q), np.nan)
+    inside = observed_cells(q, observed, a.image_size) if observed is not None and len(observed) else np.ones(len(q), bool)
+    if ok.sum() < 3:
+        return q, e, inside, None, int(ok.sum())
+    fit_on = ok & inside if (ok & inside).sum() >= 3 else ok
+    R = kabsch_rotation(ra[fit_on], rb[fit_on]) if rotate else np.eye(3)
+    e[ok] = np.linalg.norm(b.project(ra[ok] @ R.T) - q[ok], axis=1)
+    return q, e, inside, R, int(ok.sum())

@@ -75,11 +75,14 @@ import numpy as np
 
 from camchar.calib.bundle import CalibData
 from camchar.calib.model import CameraModel, model_from_dict
+from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_json
 from camchar.targets import Board
 from camchar.io.jsonfile import read_json
 
-__all__ = ["FitResult", "CalibrationResult", "SCHEMA", "load_calibration"]
+__all__ = ["FitResult", "CalibrationResult", "SCHEMA", "load_calibration", "StoredCalibration", "StoredFit",
+           "DataSummary", "Residuals", "Outlier", "ImagecalApproximation", "Uncertainty", "Recommendation",
+           "ModelDiff"]
 
 SCHEMA = "camchar.calibration/1"
 
@@ -223,10 +226,349 @@ class CalibrationResult:
         return atomic_write_json(path, self.to_dict(), force=force)
 
 
-def load_calibration(path) -> dict[str, Any]:
-    """Read a ``calibration.json``; ``models[name]["model"]`` entries become CameraModel objects
-    under ``models[name]["camera"]``."""
+# --- reading calibration.json back: one typed, read-only view for the report and other readers ----
+@dataclass(frozen=True)
+class DataSummary:
+    """``data``: what the calibration was fitted from."""
+
+    source: str | None = None
+    n_views_total: int | None = None
+    n_views_used: int | None = None
+    n_points_used: int | None = None
+    rejected: tuple[dict, ...] = ()  # {"image", "reason"}
+    n_outliers: int | None = None
+    screening_model: str | None = None
+
+
+@dataclass(frozen=True)
+class Residuals:
+    """``models[name].residuals``: one row per observation used by the fit."""
+
+    view: np.ndarray  # (N,) int
+    point: np.ndarray  # (N,) int
+    observed_px: np.ndarray  # (N, 2)
+    residual_px: np.ndarray  # (N, 2) model minus observed
+    residual_rad: np.ndarray | None = None  # (N, 2) angle models
+
+
+@dataclass(frozen=True)
+class Outlier:
+    """One rejected observation (``point`` None: the whole view)."""
+
+    view: str
+    point: int | None = None
+    residual_px: float | None = None
+    reason: str | None = None
+
+
+@dataclass(frozen=True)
+class ImagecalApproximation:
+    """How closely one written imagecal (angle polynomial) file follows the fitted model."""
+
+    order: int
+    file: str | None = None
+    n_samples: int | None = None
+    max_px: float | None = None
+    rms_px: float | None = None
+    max_mrad: float | None = None
+    rms_mrad: float | None = None
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Projection uncertainty over the image (1-sigma, px) on a pixel grid, when the fit stored it."""
+
+    grid_px: np.ndarray  # (M, 2)
+    stdev_px: np.ndarray  # (M,), NaN where not available
+    median_px: float | None = None
+    max_px: float | None = None
+    what: str | None = None
+
+
+@dataclass(frozen=True)
+class StoredFit:
+    """One ``models[name]`` entry of ``calibration.json``; ``camera`` is the rebuilt CameraModel."""
+
+    name: str
+    camera: CameraModel
+    model: dict  # the CameraModel.to_dict form as stored
+    param_names: tuple[str, ...]
+    params: np.ndarray
+    param_std: np.ndarray  # NaN for a fixed parameter
+    fixed: tuple[str, ...] = ()
+    correlation: np.ndarray | None = None
+    residual_kind: str | None = None
+    rms_per_coordinate_px: float | None = None
+    rms_per_point_px: float | None = None
+    rms_angle_rad: float | None = None
+    per_view_rms_px: np.ndarray | None = None  # (V,) NaN for a view without points
+    views: tuple[str, ...] = ()
+    poses: np.ndarray | None = None  # (V, 6)
+    residuals: Residuals | None = None
+    outliers: tuple[Outlier, ...] = ()
+    warnings: tuple[str, ...] = ()
+    cv_rms_px: float | None = None
+    cv_folds: int = 0
+    fov_deg: dict = field(default_factory=dict)  # horizontal, vertical, diagonal
+    files: dict = field(default_factory=dict)
+    imagecal_approximation: tuple[ImagecalApproximation, ...] | None = None
+    fit_time_s: float | None = None
+    uncertainty: Uncertainty | None = None
+    uncertainty_error: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def lens_model(self) -> str:
+        """The lens-model family (``pinhole-brown``, ``poly``, ``mrcal``, ...)."""
+        return str(self.model.get("model", ""))
+
+    @property
+    def n_free(self) -> int:
+        return len(self.param_names) - len(self.fixed)
+
+
+@dataclass(frozen=True)
+class Recommendation:
+    model: str
+    reason: str | None = None
+
+
+@dataclass(frozen=True)
+class ModelDiff:
+    """One ``model_diff`` entry: projection difference between two models after the best rotation."""
+
+    a: str
+    b: str
+    max_px: float | None = None
+    rms_px: float | None = None
+    max_observed_px: float | None = None
+    rms_observed_px: float | None = None
+    rotation_deg: float | None = None
+    valid: int | None = None
+
+
+@dataclass(frozen=True)
+class StoredCalibration:
+    """``calibration.json`` read back (:func:`load_calibration`); every field as the writer stored it.
+
+    ``comparison`` rows are kept as the stored dicts (their columns are what the writer chose to
+    compare); every other part is typed. Keys this reader does not know are ignored.
+    """
+
+    path: Path
+    image_size: tuple[int, int]
+    models: dict[str, StoredFit]
+    board: Board | None = None
+    data: DataSummary = DataSummary()
+    comparison: tuple[dict, ...] = ()
+    model_diff: tuple[ModelDiff, ...] = ()
+    recommended: Recommendation | None = None
+    warnings: tuple[str, ...] = ()
+    created: str | None = None
+
+    @property
+    def recommended_fit(self) -> StoredFit | None:
+        """The recommended model's entry (None when the file names none or an absent one)."""
+        return self.models.get(self.recommended.model) if self.recommended else None
+
+    def diff(self, a: str, b: str) -> ModelDiff | None:
+        """The ``model_diff`` entry between ``a`` and ``b`` (either order), or None."""
+        return next((d for d in self.model_diff if {d.a, d.b} == {a, b}), None)
+
+
+class _Reader:
+    """Typed access to one JSON object, raising InputError naming the file and the key."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, where: str, what: str):
+        raise InputError(f"{where}: {what} (file incomplete or corrupt)", self.path)
+
+    def obj(self, v, where: str, optional: bool = True) -> dict:
+        if v is None and optional:
+            return {}
+        if not isinstance(v, dict):
+            self.fail(where, "expected an object")
+        return v
+
+    def num(self, v, where: str) -> float | None:
+        if v is None:
+            return None
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(where, f"expected a number, got {type(v).__name__}")
+        return float(v)
+
+    def int_(self, v, where: str) -> int | None:
+        x = self.num(v, where)
+        return None if x is None else int(x)
+
+    def str_(self, v, where: str) -> str | None:
+        return None if v is None else str(v)
+
+    def strs(self, v, where: str) -> tuple[str, ...]:
+        if v is None:
+            return ()
+        if not isinstance(v, list):
+            self.fail(where, "expected a list")
+        return tuple(str(x) for x in v)
+
+    def array(self, v, where: str, cols: int | None = None, optional: bool = True) -> np.ndarray | None:
+        if v is None and optional:
+            return None
+        try:
+            a = np.array([[np.nan if x is None else x for x in r] if isinstance(r, list) else
+                          (np.nan if r is None else r) for r in v], dtype=float)
+        except (TypeError, ValueError):
+            self.fail(where, "expected a list of numbers")
+        if cols is not None:
+            if a.size == 0:
+                a = a.reshape(0, cols)
+            if a.ndim != 2 or a.shape[1] != cols:
+                self.fail(where, f"expected rows of {cols} numbers")
+        a.setflags(write=False)
+        return a
+
+
+def _read_fit(rd: _Reader, name: str, m) -> StoredFit:
+    w = f"models.{name}"
+    m = rd.obj(m, w, optional=False)
+    md = rd.obj(m.get("model"), f"{w}.model", optional=False)
+    try:
+        camera = model_from_dict(md)
+    except InputError as e:
+        rd.fail(f"{w}.model", e.message)
+    except (TypeError, ValueError, KeyError) as e:
+        rd.fail(f"{w}.model", f"cannot rebuild the camera model ({type(e).__name__}: {e})")
+    names = rd.strs(m.get("param_names"), f"{w}.param_names") or tuple(camera.param_names)
+    params = rd.array(m.get("params"), f"{w}.params")
+    params = np.asarray(camera.params, float) if params is None else params
+    sd = rd.array(m.get("param_std"), f"{w}.param_std")
+    sd = np.full(len(names), np.nan) if sd is None else sd
+    if params.shape != (len(names),) or sd.shape != (len(names),):
+        rd.fail(w, "param_names, params and param_std differ in length")
+    r = m.get("residuals")
+    res = None
+    if r is not None:
+        r = rd.obj(r, f"{w}.residuals")
+        res = Residuals(view=rd.array(r.get("view") or [], f"{w}.residuals.view").astype(int),
+                        point=rd.array(r.get("point") or [], f"{w}.residuals.point").astype(int),
+                        observed_px=rd.array(r.get("observed_px") or [], f"{w}.residuals.observed_px", 2),
+                        residual_px=rd.array(r.get("residual_px") or [], f"{w}.residuals.residual_px", 2),
+                        residual_rad=rd.array(r.get("residual_rad"), f"{w}.residuals.residual_rad", 2))
+        if len(res.observed_px) != len(res.residual_px):
+            rd.fail(f"{w}.residuals", "observed_px and residual_px differ in length")
+    outl = []
+    for i, o in enumerate(m.get("outliers") or []):
+        o = rd.obj(o, f"{w}.outliers[{i}]", optional=False)
+        outl.append(Outlier(str(o.get("view", "?")), rd.int_(o.get("point"), f"{w}.outliers[{i}].point"),
+                            rd.num(o.get("residual_px"), f"{w}.outliers[{i}].residual_px"), rd.str_(o.get("reason"), "")))
+    approx = None
+    if m.get("imagecal_approximation") is not None:
+        approx = []
+        for i, a in enumerate(m["imagecal_approximation"]):
+            ww = f"{w}.imagecal_approximation[{i}]"
+            a = rd.obj(a, ww, optional=False)
+            approx.append(ImagecalApproximation(
+                rd.int_(a.get("order"), ww), rd.str_(a.get("file"), ww), rd.int_(a.get("n_samples"), ww),
+                *(rd.num(a.get(k), f"{ww}.{k}") for k in ("max_px", "rms_px", "max_mrad", "rms_mrad"))))
+        approx = tuple(approx)
+    extra = rd.obj(m.get("extra"), f"{w}.extra")
+    unc, unc_err = _read_uncertainty(rd, m.get("uncertainty", extra.get("uncertainty")), w)
+    corr = rd.array(m.get("correlation"), f"{w}.correlation", len(names)) if m.get("correlation") else None
+    poses = rd.array(m.get("poses"), f"{w}.poses", 6) if m.get("poses") else None
+    return StoredFit(
+        name=name, camera=camera, model=md, param_names=names, params=params, param_std=sd,
+        fixed=rd.strs(m.get("fixed"), f"{w}.fixed"), correlation=corr,
+        residual_kind=rd.str_(m.get("residual_kind"), w),
+        **{k: rd.num(m.get(k), f"{w}.{k}") for k in ("rms_per_coordinate_px", "rms_per_point_px", "rms_angle_rad",
+                                                     "cv_rms_px", "fit_time_s")},
+        per_view_rms_px=rd.array(m.get("per_view_rms_px"), f"{w}.per_view_rms_px"),
+        views=rd.strs(m.get("views"), f"{w}.views"), poses=poses, residuals=res, outliers=tuple(outl),
+        warnings=rd.strs(m.get("warnings"), f"{w}.warnings"), cv_folds=rd.int_(m.get("cv_folds"), w) or 0,
+        fov_deg={k: rd.num(v, f"{w}.fov_deg.{k}") for k, v in rd.obj(m.get("fov_deg"), f"{w}.fov_deg").items()},
+        files={str(k): str(v) for k, v in rd.obj(m.get("files"), f"{w}.files").items() if v},
+        imagecal_approximation=approx, uncertainty=unc, uncertainty_error=unc_err, extra=extra)
+
+
+def _read_uncertainty(rd: _Reader, u, where: str) -> tuple[Uncertainty | None, str | None]:
+    """The projection-uncertainty map, or (None, the reason the fit gave for not having one)."""
+    if not isinstance(u, dict):
+        return None, None
+    if u.get("error"):
+        return None, str(u["error"])
+    if not u.get("grid_px") or not u.get("stdev_px"):
+        return None, None
+    w = f"{where}.uncertainty"
+    g = rd.array(u["grid_px"], f"{w}.grid_px", 2)
+    sd = rd.array(u["stdev_px"], f"{w}.stdev_px")
+    if sd.shape != (len(g),):
+        rd.fail(w, "grid_px and stdev_px differ in length")
+    return Uncertainty(g, sd, rd.num(u.get("median_px"), w), rd.num(u.get("max_px"), w), rd.str_(u.get("what"), w)), None
+
+
+def load_calibration(path) -> StoredCalibration:
+    """Read a ``calibration.json`` into a typed, read-only :class:`StoredCalibration`.
+
+    Fields added to the schema later are optional here, so older files still load; keys this
+    reader does not know are ignored.
+
+    Raises
+    ------
+    InputError
+        Unreadable file, invalid JSON, another schema, or a required part (``image_size``,
+        ``models`` with rebuildable camera models) missing or of the wrong type, naming the file.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from camchar.calib import PinholeBrown
+    >>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=319.5, cy=239.5)
+    >>> p = os.path.join(tempfile.mkdtemp(), "calibration.json")
+    >>> d = {"schema": SCHEMA, "image_size": [640, 480], "models": {"pinhole": {"model": cam.to_dict()}},
+    ...      "recommended": {"model": "pinhole", "reason": "only one"}, "future_key": 1}
+    >>> _ = atomic_write_json(p, d)
+    >>> c = load_calibration(p)
+    >>> c.image_size, c.recommended_fit.camera.params[0], c.recommended_fit.rms_per_point_px
+    ((640, 480), np.float64(500.0), None)
+    """
+    path = Path(path)
     d = read_json(path, SCHEMA, "camchar calibration")
-    for m in d.get("models", {}).values():
-        m["camera"] = model_from_dict(m["model"])
-    return d
+    rd = _Reader(path)
+    size = d.get("image_size")
+    if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, (int, float)) and v > 0 for v in size)):
+        rd.fail("image_size", "expected [width, height] in pixels")
+    models = d.get("models")
+    if not isinstance(models, dict):
+        rd.fail("models", "expected an object of fitted models")
+    board = None
+    if d.get("board") is not None:
+        try:
+            board = Board.from_dict(rd.obj(d["board"], "board"))
+        except (InputError, TypeError, ValueError) as e:
+            rd.fail("board", getattr(e, "message", str(e)))
+    ds = rd.obj(d.get("data"), "data")
+    data = DataSummary(rd.str_(ds.get("source"), "data"),
+                       *(rd.int_(ds.get(k), f"data.{k}") for k in ("n_views_total", "n_views_used", "n_points_used")),
+                       tuple(x for x in (ds.get("rejected") or []) if isinstance(x, dict)),
+                       rd.int_(ds.get("n_outliers"), "data.n_outliers"), rd.str_(ds.get("screening_model"), "data"))
+    rec = d.get("recommended")
+    if isinstance(rec, dict) and rec.get("model"):
+        rec = Recommendation(str(rec["model"]), rd.str_(rec.get("reason"), "recommended"))
+    elif rec is not None:
+        rd.fail("recommended", "expected {\"model\", \"reason\"}")
+    diffs = []
+    for i, x in enumerate(d.get("model_diff") or []):
+        x = rd.obj(x, f"model_diff[{i}]", optional=False)
+        diffs.append(ModelDiff(str(x.get("a")), str(x.get("b")),
+                               *(rd.num(x.get(k), f"model_diff[{i}].{k}") for k in
+                                 ("max_px", "rms_px", "max_observed_px", "rms_observed_px", "rotation_deg")),
+                               rd.int_(x.get("valid"), f"model_diff[{i}].valid")))
+    comp = d.get("comparison") or []
+    if not isinstance(comp, list) or not all(isinstance(r, dict) for r in comp):
+        rd.fail("comparison", "expected a list of objects")
+    return StoredCalibration(
+        path=path, image_size=(int(size[0]), int(size[1])),
+        models={str(n): _read_fit(rd, str(n), m) for n, m in models.items()},
+        board=board, data=data, comparison=tuple(comp), model_diff=tuple(diffs), recommended=rec,
+        warnings=rd.strs(d.get("warnings"), "warnings"), created=rd.str_(d.get("created"), "created"))

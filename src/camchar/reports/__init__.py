@@ -9,9 +9,12 @@ SYNOPSIS
     out = build_report("results", "camera.pdf", force=True, results=res)
     out.n_pages, [s.line() for s in out.skipped]
 
-Modules: :mod:`~camchar.reports.results` (finding and checking result files),
-:mod:`~camchar.reports.document` (the A4 page writer), :mod:`~camchar.reports.figures`
-(plots), :mod:`~camchar.reports.sections` (the sections, in a registry) and
+Modules: :mod:`~camchar.reports.results` (finding the result files; ``calibration.json`` is read
+through :func:`camchar.calib.result.load_calibration`), :mod:`~camchar.reports.document` (the A4
+page writer, matplotlib ``Figure`` objects only), :mod:`~camchar.reports.format` (every number's
+digits), :mod:`~camchar.reports.figures` (plots on given axes), one module per section
+(``summary``, ``dataset``, ``geometry``, ``comparison``, ``colour``, ``visibility``,
+``appendix``), :mod:`~camchar.reports.sections` (their registry) and
 :mod:`~camchar.reports.build` (putting them together).
 """
 

@@ -65,12 +65,17 @@ def build_report(results_dir: str | Path, out: str | Path, title: str | None = N
     Raises
     ------
     InputError
-        When the folder holds no camchar result file at all (nothing to report), or does not exist.
+        When the folder does not exist, holds no camchar result file at all, or only unreadable ones
+        (nothing to report; the error names the first unreadable file). Nothing is written then.
     """
     t0 = time.perf_counter()
     out = check_writable(Path(out), force)
     res = results if results is not None else load_results(results_dir)
-    if res.empty and not res.skipped:
+    if res.empty:
+        bad = [s for s in res.skipped if s.path]
+        if bad:  # every result file found is unreadable: a report of nothing but its skipped list is no report
+            raise InputError(f"no readable result file: {bad[0].reason}"
+                             + (f" (and {len(bad) - 1} more unreadable)" if len(bad) > 1 else ""), bad[0].path)
         raise InputError("no camchar result files here or one folder down (expected calibration.json, "
                          "colour.json or visibility.json, as written by calibrate, colour analyse and led choose --out)", res.root)
     title = title or f"Camera characterisation: {Path(res.root).resolve().name}"

@@ -30,6 +30,8 @@ from collections import OrderedDict
 
 import numpy as np
 
+from camchar.reports.format import DASH, fmt
+
 __all__ = ["msm", "experiment2_table", "summary_rows", "led_recommendations", "clipping_warnings",
            "section_colour", "draw_channels_vs_distance", "draw_xy", "draw_roc", "spectral_locus"]
 
@@ -39,13 +41,9 @@ _CH_COLOUR = {"R": "tab:red", "G": "tab:green", "B": "tab:blue", "avg": "0.3"}
 SRGB_XY = np.array([[0.64, 0.33], [0.30, 0.60], [0.15, 0.06]])
 
 
-def _f1(v) -> str:
-    return "—" if v is None else f"{float(v):.1f}"
-
-
 def msm(row: dict) -> str:
     """``mean / sigma / median`` of one table row, one decimal each (the study's layout)."""
-    return f"{_f1(row.get('mean'))} / {_f1(row.get('sigma'))} / {_f1(row.get('median'))}"
+    return f"{fmt(row.get('mean'), '{:.1f}')} / {fmt(row.get('sigma'), '{:.1f}')} / {fmt(row.get('median'), '{:.1f}')}"
 
 
 def experiment2_table(rows: list[dict], camera: str, av_led: list[dict] = (), summary: list[dict] = ()):
@@ -73,8 +71,8 @@ def experiment2_table(rows: list[dict], camera: str, av_led: list[dict] = (), su
 
     def add(meta, cells_by_ch, led_label):
         d = meta.get("distance_m")
-        lines.append([str(meta.get("image")), "—" if d is None else f"{float(d):.2f}", str(meta.get("lighting") or ""),
-                      led_label] + [msm(cells_by_ch[c]) if c in cells_by_ch else "—" for c in CHANNELS])
+        lines.append([str(meta.get("image")), fmt(d, "{:.2f}"), str(meta.get("lighting") or ""),
+                      led_label] + [msm(cells_by_ch[c]) if c in cells_by_ch else DASH for c in CHANNELS])
 
     for i, key in enumerate(order):
         g = groups[key]
@@ -86,7 +84,7 @@ def experiment2_table(rows: list[dict], camera: str, av_led: list[dict] = (), su
             done_av.add(key[0])
     for r in [s for s in summary if s.get("camera") == camera][:1]:
         cells = {s.get("channel"): s for s in summary if s.get("camera") == camera}
-        lines.append(["all", "—", "", "summary"] + [msm(cells[c]) if c in cells else "—" for c in CHANNELS])
+        lines.append(["all", DASH, "", "summary"] + [msm(cells[c]) if c in cells else DASH for c in CHANNELS])
     header = ["image", "dist. m", "light", "LED"] + [f"{c} mean / σ / median" if c != "avg" else
                                                      "avg sum RGB" for c in CHANNELS]
     return header, lines
@@ -98,7 +96,7 @@ def summary_rows(summary: list[dict]) -> list[list[str]]:
     out = []
     for c in cams:
         cells = {r.get("channel"): r for r in summary if r.get("camera") == c}
-        out.append([str(c)] + [msm(cells[ch]) if ch in cells else "—" for ch in CHANNELS])
+        out.append([str(c)] + [msm(cells[ch]) if ch in cells else DASH for ch in CHANNELS])
     return out
 
 
@@ -213,10 +211,6 @@ def draw_roc(ax, features: list[dict], recommended: str | None, camera: str) -> 
 
 
 # --- the section ----------------------------------------------------------------------------
-def _num(v, fmt="{:.3g}"):
-    return "—" if not isinstance(v, (int, float)) or isinstance(v, bool) else fmt.format(v)
-
-
 def section_colour(doc, res) -> None:
     c = res.colour
     if not c:
@@ -235,6 +229,15 @@ def section_colour(doc, res) -> None:
     for w in clipping_warnings(c):
         doc.paragraph(f"Warning: {w}.", color="darkred")
 
+    _tables(doc, tables, cams)
+    _rgb_vs_distance(doc, tables, cams)
+    _chromaticity(doc, c)
+    _separability(doc, c)
+    _clipping(doc, c)
+    _rejected(doc, c)
+
+
+def _tables(doc, tables: dict, cams: list) -> None:
     doc.heading("5.1 Experiment-2 tables", 2)
     summ = tables.get("summary") or []
     if summ:
@@ -255,6 +258,9 @@ def section_colour(doc, res) -> None:
                 doc.table(header, rows, size=6.5, align=["left", "right", "left", "left"] + ["right"] * 4,
                           caption=f"{cam}: non-emitting colour samples (tables.samples).")
 
+
+
+def _rgb_vs_distance(doc, tables: dict, cams: list) -> None:
     av = tables.get("av_led") or []
     if av and cams:
         doc.heading("5.2 RGB against distance", 2)
@@ -268,6 +274,9 @@ def section_colour(doc, res) -> None:
         for ax in axs[len(cams):]:
             ax.set_axis_off()
 
+
+
+def _chromaticity(doc, c: dict) -> None:
     chroma = c.get("chromaticity") or {}
     if chroma:
         doc.heading("5.3 Chromaticity", 2)
@@ -275,13 +284,13 @@ def section_colour(doc, res) -> None:
         for cam, ch in chroma.items():
             ch = ch or {}
             rg, xy = ch.get("rg_mean") or [None, None], ch.get("xy_mean") or [None, None]
-            rows.append([cam, str(ch.get("n_regions", "—")), f"{_num(rg[0], '{:.3f}')}, {_num(rg[1], '{:.3f}')}",
-                         f"{_num(xy[0], '{:.3f}')}, {_num(xy[1], '{:.3f}')}", _num(ch.get("dominant_nm"), "{:.0f}"),
-                         _num(ch.get("purity"), "{:.2f}")])
+            rows.append([cam, str(ch.get("n_regions", DASH)), f"{fmt(rg[0], '{:.3f}')}, {fmt(rg[1], '{:.3f}')}",
+                         f"{fmt(xy[0], '{:.3f}')}, {fmt(xy[1], '{:.3f}')}", fmt(ch.get("dominant_nm"), "{:.0f}"),
+                         fmt(ch.get("purity"), "{:.2f}")])
         m = c.get("led_model") or {}
         if m.get("xy"):
-            rows.append([f"LED model ({m.get('led', '')})", "—", "—", f"{m['xy'][0]:.3f}, {m['xy'][1]:.3f}",
-                         _num(m.get("dominant_nm_model"), "{:.0f}"), _num(m.get("purity_model"), "{:.2f}")])
+            rows.append([f"LED model ({m.get('led', '')})", DASH, DASH, f"{m['xy'][0]:.3f}, {m['xy'][1]:.3f}",
+                         fmt(m.get("dominant_nm_model"), "{:.0f}"), fmt(m.get("purity_model"), "{:.2f}")])
         doc.table(["camera", "regions", "rg mean", "xy mean", "dominant nm", "purity"], rows,
                   caption="Mean chromaticity of the LED regions (colour.json chromaticity; a negative dominant "
                   "wavelength is a purple, minus the complementary wavelength) and the LED's spectral model.")
@@ -293,15 +302,18 @@ def section_colour(doc, res) -> None:
                          "CIE 1931 xy diagram with the spectral locus, the sRGB gamut (dashed) and the LED model.")
         draw_xy(ax, c)
 
+
+
+def _separability(doc, c: dict) -> None:
     sep = c.get("separability") or {}
     if sep:
         doc.heading("5.4 Separability and the LED detector", 2)
         for cam, s in sep.items():
             rec = (s or {}).get("recommended") or {}
             feats = (s or {}).get("features") or []
-            rows = [[f.get("feature", "?"), _num(f.get("auc"), "{:.4f}"), _num(f.get("dprime"), "{:.2f}"),
-                     f"{f.get('direction', '')} {_num(f.get('threshold'))}", _num(f.get("tpr"), "{:.3f}"),
-                     _num(f.get("fpr"), "{:.2g}"), _num(f.get("led_mean")), _num(f.get("background_mean"))]
+            rows = [[f.get("feature", "?"), fmt(f.get("auc"), "{:.4f}"), fmt(f.get("dprime"), "{:.2f}"),
+                     f"{f.get('direction', '')} {fmt(f.get('threshold'))}", fmt(f.get("tpr"), "{:.3f}"),
+                     fmt(f.get("fpr"), "{:.2g}"), fmt(f.get("led_mean")), fmt(f.get("background_mean"))]
                     for f in feats]
             if rows:
                 doc.table(["feature", "AUC", "d'", "threshold", "TPR", "FPR", "LED mean", "bg mean"], rows,
@@ -310,9 +322,9 @@ def section_colour(doc, res) -> None:
                           f"n background {feats[0].get('n_background', '—')}).", size=7)
             op = rec.get("operating_point") or {}
             doc.paragraph(f"{cam}: recommended detector {rec.get('feature', '—')} {rec.get('direction', '')} "
-                          f"{_num(rec.get('detector_threshold'))} (Youden threshold {_num(rec.get('threshold'))}; "
-                          f"low-FPR operating point {_num(op.get('threshold'))} with TPR {_num(op.get('tpr'))} at "
-                          f"FPR {_num(op.get('fpr'), '{:.1e}')})."
+                          f"{fmt(rec.get('detector_threshold'))} (Youden threshold {fmt(rec.get('threshold'))}; "
+                          f"low-FPR operating point {fmt(op.get('threshold'))} with TPR {fmt(op.get('tpr'))} at "
+                          f"FPR {fmt(op.get('fpr'), '{:.1e}')})."
                           + (f" Detector file: {s['detector_file']}." if s.get("detector_file") else ""), size=7.5)
         n = len(sep)
         axs = doc.axes(2.6 * int(np.ceil(n / 2)), ncols=min(2, n), nrows=int(np.ceil(n / 2)),
@@ -323,6 +335,9 @@ def section_colour(doc, res) -> None:
         for ax in axs[n:]:
             ax.set_axis_off()
 
+
+
+def _clipping(doc, c: dict) -> None:
     sat = c.get("saturation") or {}
     if sat:
         doc.heading("5.5 Clipping", 2)
@@ -331,9 +346,9 @@ def section_colour(doc, res) -> None:
             s = s or {}
             core, rim = s.get("core_rg_mean") or [None], s.get("rim_rg_mean") or [None]
             f = s.get("all_clipped_fraction_mean")
-            rows.append([cam, "—" if f is None else f"{100 * f:.1f}", _num(core[0], "{:.3f}"),
-                         _num(s.get("core_purity_mean"), "{:.2f}"), _num(rim[0], "{:.3f}"),
-                         _num(s.get("rim_purity_mean"), "{:.2f}")])
+            rows.append([cam, DASH if f is None else f"{100 * f:.1f}", fmt(core[0], "{:.3f}"),
+                         fmt(s.get("core_purity_mean"), "{:.2f}"), fmt(rim[0], "{:.3f}"),
+                         fmt(s.get("rim_purity_mean"), "{:.2f}")])
         doc.table(["camera", "clipped in R,G,B %", "core r", "core purity", "rim r", "rim purity"], rows,
                   caption="LED pixels clipped in all three channels (mean over the LED regions) and the colour of "
                   "the LED core and of its unclipped rim (colour.json saturation).")
@@ -358,6 +373,9 @@ def section_colour(doc, res) -> None:
             ax.set_ylabel("clipped in R, G, B (%)")
             ax.set_ylim(0, 105)
             ax.set_xlim(-0.7, len(regs) - 0.3)
+
+
+def _rejected(doc, c: dict) -> None:
     rej = c.get("rejected") or []
     if rej:
         doc.table(["image", "label", "reason"], [[str(r.get("image", "")), str(r.get("label", "")),

@@ -1,6 +1,7 @@
 """A flowing A4 document drawn with matplotlib alone: headings, wrapped text, tables, figures.
 
-Every page is one matplotlib figure saved into a multi-page PDF (``PdfPages``) with TrueType
+Every page is one matplotlib :class:`~matplotlib.figure.Figure` (made without pyplot, so the
+caller's backend and figure list are untouched) saved into a multi-page PDF (``PdfPages``) with TrueType
 (Type 42) fonts, so text and table cells are real, selectable, searchable text and plots stay
 vector graphics. Matplotlib alone was chosen over a layout library (fpdf2 2.9 was tried: it
 draws simple matplotlib SVGs but silently dropped figures with images, clip paths or colour
@@ -32,14 +33,11 @@ from pathlib import Path
 from typing import Sequence
 
 import matplotlib
-
-matplotlib.use("Agg", force=False)  # a report never needs a display
-
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
-from matplotlib.font_manager import FontProperties  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.textpath import TextToPath  # noqa: E402
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+from matplotlib.lines import Line2D
+from matplotlib.textpath import TextToPath
 
 __all__ = ["Document", "PAGE_SIZE_IN", "text_width_pt"]
 
@@ -113,7 +111,7 @@ class Document:
     def new_page(self) -> None:
         """Finish the current page (if any) and start a new one."""
         self._finish_page()
-        self.fig = plt.figure(figsize=PAGE_SIZE_IN)
+        self.fig = Figure(figsize=PAGE_SIZE_IN)  # not pyplot: no global figure list, no backend switch
         self.y = self.top
         self.n_pages += 1
 
@@ -123,7 +121,6 @@ class Document:
         self.fig.text(0.5, 0.35 / PAGE_SIZE_IN[1], f"{self.title}  —  page {self.n_pages}",
                       ha="center", va="bottom", fontsize=6.5, color="0.4")
         self._pdf.savefig(self.fig)
-        plt.close(self.fig)
         self.fig = None
 
     def room(self) -> float:
@@ -304,9 +301,7 @@ class Document:
     def abort(self) -> None:
         """Close without caring about the result (used when building failed)."""
         try:
-            if self.fig is not None:
-                plt.close(self.fig)
-                self.fig = None
+            self.fig = None
             self._pdf.close()
         finally:
             self._rc.__exit__(None, None, None)

@@ -24,7 +24,7 @@ import numpy as np
 __all__ = [
     "coverage_grid", "draw_coverage", "draw_view", "draw_residual_vectors", "draw_residual_hist",
     "draw_per_view_rms", "distortion_field", "draw_vector_field", "model_difference",
-    "draw_scalar_map", "best_rotation",
+    "draw_scalar_map", "frame_image", "hatch_cell",
 ]
 
 
@@ -52,7 +52,8 @@ def coverage_grid(pixels: np.ndarray, image_size: tuple[int, int], cells: tuple[
     return counts.astype(int)
 
 
-def _frame(ax, image_size):
+def frame_image(ax, image_size) -> None:
+    """Axes limits, aspect and labels of an image frame (rows down)."""
     w, h = image_size
     ax.set_xlim(-0.5, w - 0.5)
     ax.set_ylim(h - 0.5, -0.5)
@@ -73,14 +74,15 @@ def draw_coverage(ax, pixels: np.ndarray, image_size, cells=(16, 12)) -> float:
     for i in range(nr):
         for j in range(nc):
             if counts[i, j] == 0:
-                ax.add_patch(_rect(j * cw - 0.5, i * ch - 0.5, cw, ch))
+                ax.add_patch(hatch_cell(j * cw - 0.5, i * ch - 0.5, cw, ch))
     px = np.asarray(pixels).reshape(-1, 2)
     ax.scatter(px[:, 0], px[:, 1], s=0.6, c="tab:blue", linewidths=0, rasterized=len(px) > 4000)
-    _frame(ax, image_size)
+    frame_image(ax, image_size)
     return float((counts > 0).mean())
 
 
-def _rect(x, y, w, h):
+def hatch_cell(x, y, w, h):
+    """A hatched red rectangle marking an image cell no observation reached."""
     from matplotlib.patches import Rectangle
 
     return Rectangle((x, y), w, h, facecolor=(1, 0.3, 0.3, 0.15), edgecolor=(0.8, 0, 0, 0.3), lw=0.2, hatch="///")
@@ -120,7 +122,7 @@ def draw_residual_vectors(ax, observed_px: np.ndarray, residual_px: np.ndarray, 
     # angles="xy" on an inverted row axis: data-coordinate vectors point the right way as they are
     ax.quiver(obs[:, 0], obs[:, 1], res[:, 0] * scale_px, res[:, 1] * scale_px, mag, angles="xy",
               scale_units="xy", scale=1, width=0.002, cmap="viridis")
-    _frame(ax, image_size)
+    frame_image(ax, image_size)
     return float(scale_px)
 
 
@@ -204,7 +206,7 @@ def draw_vector_field(ax, grid, disp, image_size, label="displacement (px)") -> 
             M = mag.reshape(rows.size, cols.size)
             cs = ax.contour(cols, rows, M, levels=6, colors="0.4", linewidths=0.4)
             ax.clabel(cs, fontsize=5, fmt="%.0f")
-    _frame(ax, image_size)
+    frame_image(ax, image_size)
     ax.set_title(label)
 
 
@@ -223,58 +225,18 @@ def draw_scalar_map(ax, grid, values, image_size, label: str, cmap="viridis", le
     else:
         m = ax.contourf(cols, rows, V, levels=levels or 12, cmap=cmap)
     ax.contour(cols, rows, V, levels=m.levels, colors="k", linewidths=0.2)
-    _frame(ax, image_size)
+    frame_image(ax, image_size)
     ax.set_title(label)
     return m
-
-
-def best_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation ``R`` minimising ``sum |R a_i - b_i|^2`` for unit rays (Kabsch / SVD).
-
-    Examples
-    --------
-    >>> R0 = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
-    >>> a = np.eye(3)
-    >>> bool(np.allclose(best_rotation(a, a @ R0.T), R0))
-    True
-    """
-    H = a.T @ b
-    U, _, Vt = np.linalg.svd(H)
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    return Vt.T @ D @ U.T
-
-
-def observed_cells(grid: np.ndarray, observed: np.ndarray, image_size, cells: int = 10) -> np.ndarray:
-    """Which ``grid`` pixels fall in a cell (of a ``cells`` x ``cells`` image grid) holding an observation.
-
-    The same cells as ``camchar.calib.diagnostics.projection_diff`` uses for its "observed" numbers.
-
-    Examples
-    --------
-    >>> observed_cells(np.array([[5.0, 5.0], [95.0, 95.0]]), np.array([[1.0, 1.0]]), (100, 100)).tolist()
-    [True, False]
-    """
-    w, h = image_size
-
-    def cell(p):
-        p = np.asarray(p, float).reshape(-1, 2)
-        c = np.clip((p[:, 0] / w * cells).astype(int), 0, cells - 1)
-        r = np.clip((p[:, 1] / h * cells).astype(int), 0, cells - 1)
-        return r * cells + c
-
-    occ = np.zeros(cells * cells, bool)
-    occ[cell(observed)] = True
-    return occ[cell(grid)]
 
 
 def model_difference(model_a, model_b, step: int = 16, observed: np.ndarray | None = None):
     """Reprojection difference between two models over the image, after the best rotation.
 
-    Following mrcal's differencing [1]_ exactly as ``camchar.calib.diagnostics.projection_diff``
-    does it for ``calibration.json``'s ``model_diff`` (same 16 px grid; with ``observed``, the
-    rotation is fitted on the grid points in observed cells of a 10 x 10 image grid): rays of
-    ``model_a`` are rotated into ``model_b``'s frame, projected by ``model_b`` and compared. The
-    map's maximum is therefore the file's ``max_px`` and, over ``inside``, its ``max_observed_px``.
+    mrcal's differencing [1]_ as :func:`camchar.calib.diagnostics.projection_diff` computes it for
+    ``calibration.json``'s ``model_diff`` (the same function, :func:`~camchar.calib.diagnostics.projection_diff_map`,
+    on the same 16 px grid), so the map's maximum is the file's ``max_px`` and, over ``inside``,
+    its ``max_observed_px``.
 
     Returns
     -------
@@ -284,17 +246,6 @@ def model_difference(model_a, model_b, step: int = 16, observed: np.ndarray | No
     inside : (M,) ndarray of bool
         Grid points in observed cells (all True without ``observed``).
     """
-    grid = model_a.pixel_grid(step)
-    ra = model_a.unproject(grid)
-    rb = model_b.unproject(grid)
-    ok = np.all(np.isfinite(ra), 1) & np.all(np.isfinite(rb), 1)
-    diff = np.full(len(grid), np.nan)
-    inside = (observed_cells(grid, observed, model_a.image_size) if observed is not None and len(observed)
-              else np.ones(len(grid), bool))
-    if ok.sum() < 3:
-        return grid, diff, inside
-    fit_on = ok & inside if (ok & inside).sum() >= 3 else ok
-    R = best_rotation(ra[fit_on], rb[fit_on])
-    pb = model_b.project(ra[ok] @ R.T)
-    diff[ok] = np.hypot(*(pb - grid[ok]).T)
-    return grid, diff, inside
+    from camchar.calib.diagnostics import projection_diff_map
+
+    return projection_diff_map(model_a, model_b, step_px=step, observed=observed)

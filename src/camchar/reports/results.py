@@ -30,13 +30,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from camchar.calib.result import SCHEMA as CALIBRATION_SCHEMA
+from camchar.calib.result import StoredCalibration, StoredFit, load_calibration
 from camchar.errors import InputError
 from camchar.io.jsonfile import read_json
 
-__all__ = ["Skipped", "CalibrationResult", "Results", "load_results", "SCHEMAS", "FILL_COMMANDS"]
+__all__ = ["Skipped", "CalibrationSet", "Results", "load_results", "SCHEMAS", "FILL_COMMANDS"]
 
 SCHEMAS = {
-    "calibration": "camchar.calibration/1",
+    "calibration": CALIBRATION_SCHEMA,
     "colour": "camchar.colour/1",
     "visibility": "camchar.visibility/1",
     "skipped": "camchar.skipped/1",
@@ -66,18 +68,23 @@ class Skipped:
 
 
 @dataclass
-class CalibrationResult:
-    """One calibration folder: ``calibration.json`` and, when present, its detections."""
+class CalibrationSet:
+    """One calibration folder: its ``calibration.json`` (typed, see
+    :func:`camchar.calib.result.load_calibration`) and, when present, its detections."""
 
     name: str
     path: Path
-    data: dict[str, Any]
+    cal: StoredCalibration
     detections: Any = None  # camchar.detect.result.DetectionSet or None
     detections_path: Path | None = None
 
     @property
-    def models(self) -> dict[str, dict]:
-        return self.data.get("models") or {}
+    def models(self) -> dict[str, StoredFit]:
+        return self.cal.models
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        return self.cal.image_size
 
 
 @dataclass
@@ -85,7 +92,7 @@ class Results:
     """Everything found in a results folder."""
 
     root: Path
-    calibrations: list[CalibrationResult] = field(default_factory=list)
+    calibrations: list[CalibrationSet] = field(default_factory=list)
     colour: dict | None = None
     colour_path: Path | None = None
     visibility: dict | None = None
@@ -111,19 +118,6 @@ def _read_json(path: Path, part: str, schema: str | None, skipped: list[Skipped]
         skipped.append(Skipped(part, f"schema is {d.get('schema')!r}, expected {schema!r}", str(path)))
         return None
     return d
-
-
-def _check_calibration(d: dict) -> str | None:
-    """Reason the calibration summary cannot be used, or None."""
-    models = d.get("models")
-    if not isinstance(models, dict):
-        return "has no 'models' table"
-    if not d.get("image_size"):
-        return "has no 'image_size'"
-    for name, m in models.items():
-        if not isinstance(m, dict):
-            return f"model {name!r} is not an object"
-    return None
 
 
 def _candidates(root: Path, filename: str, preferred: str) -> list[Path]:
@@ -156,14 +150,11 @@ def load_results(root: str | Path) -> Results:
         if sub.is_dir() and not (sub / "calibration.json").is_file():
             sk.append(Skipped(sub.name, "folder has no calibration.json", str(sub)))
     for name, f in cal_paths:
-        d = _read_json(f, name, SCHEMAS["calibration"], sk)
-        if d is None:
+        try:
+            cr = CalibrationSet(name, f, load_calibration(f))
+        except InputError as e:
+            sk.append(Skipped(name, e.message + (f" at line {e.line}" if e.line else ""), str(f)))
             continue
-        why = _check_calibration(d)
-        if why:
-            sk.append(Skipped(name, why, str(f)))
-            continue
-        cr = CalibrationResult(name, f, d)
         det = f.parent / "detections.json"
         if det.is_file():
             try:

@@ -14,8 +14,6 @@ References
 
 Examples
 --------
->>> fmt_range(1234.567), fmt_range(0.0), fmt_range(1e5)
-('1235', '0', '>= 1e+05')
 >>> h, rows = range_table({"altitude_km": [0.0, 5.0], "max_range_m": {"red": [61.8, 70.04]}}, "altitude_km", "{:g} km")
 >>> h, rows
 (['LED', '0 km', '5 km'], [['red', '61.8', '70.04']])
@@ -25,22 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["fmt_range", "range_table", "mission_sentence", "section_visibility"]
+from camchar.reports.format import DASH, fmt, fmt_num, fmt_range
 
-_R_MAX = 1e5  # max_detection_range's upper bracket: a range reported as this is "at least"
-
-
-def fmt_range(v) -> str:
-    """A detection range in metres, four significant digits; the search bracket as ``>=``."""
-    if v is None:
-        return "—"
-    v = float(v)
-    if not np.isfinite(v):
-        return str(v)
-    if v >= _R_MAX:
-        return f">= {_R_MAX:.0e}"
-    return f"{v:.4g}"
-
+__all__ = ["range_table", "mission_sentence", "section_visibility"]
 
 def range_table(curve: dict, key: str, col_fmt: str) -> tuple[list[str], list[list[str]]]:
     """LED rows by ``curve[key]`` columns of ``curve["max_range_m"]`` (metres)."""
@@ -56,14 +41,13 @@ def mission_sentence(vis: dict) -> str:
     bg = i.get("background") or {}
     cam = i.get("camera") or {}
     ifov = cam.get("ifov_rad") or [None, None]
-    apx = ("{:.3f} x {:.3f} mrad".format(ifov[0] * 1e3, ifov[1] * 1e3)
-           if all(isinstance(x, (int, float)) for x in ifov[:2]) else "—")
+    apx = f"{fmt(ifov[0] * 1e3 if ifov[0] else None, '{:.3f}')} x {fmt(ifov[1] * 1e3 if ifov[1] else None, '{:.3f}')} mrad"
     vk = i.get("visibility_km")
-    return (f"Mission: altitude {i.get('altitude_km', '—')} km, range {i.get('range_m', '—')} m, background "
-            f"{bg.get('name', '—')} ({bg.get('luminance_cd_m2', '—')} cd/m^2); atmosphere {i.get('method', '—')}"
-            f"{'' if vk is None else f', visibility {vk} km'}. Camera {cam.get('name', '—')} with angle per pixel "
+    return (f"Mission: altitude {i.get('altitude_km', DASH)} km, range {i.get('range_m', DASH)} m, background "
+            f"{bg.get('name', DASH)} ({bg.get('luminance_cd_m2', DASH)} cd/m^2); atmosphere {i.get('method', DASH)}"
+            f"{'' if vk is None else f', visibility {vk} km'}. Camera {cam.get('name', DASH)} with angle per pixel "
             f"{apx} ({cam.get('ifov_source') or 'camera preset'}); detection needs SNR >= "
-            f"{i.get('snr_threshold', '—')} and contrast >= {i.get('clutter_contrast', '—')}.")
+            f"{i.get('snr_threshold', DASH)} and contrast >= {i.get('clutter_contrast', DASH)}.")
 
 
 def _loglog(ax, x, curves: dict, xlabel: str, ylabel: str, title: str, mark_x=None, logx: bool = False):
@@ -92,16 +76,12 @@ def _loglog(ax, x, curves: dict, xlabel: str, ylabel: str, title: str, mark_x=No
 
 
 def section_visibility(doc, res) -> None:
-    from camchar.reports.sections import fmt_num
-
     v = res.visibility
     if not v:
         return
     doc.heading("6 LED visibility")
     doc.paragraph(f"From {res.visibility_path}. " + mission_sentence(v))
     rec = v.get("recommendation")
-    if isinstance(rec, dict):
-        rec = rec.get("sentence") or rec.get("text")
     if rec:
         doc.paragraph(f"Recommendation: {rec}", weight="bold")
     for w in v.get("warnings") or []:
@@ -114,8 +94,7 @@ def section_visibility(doc, res) -> None:
         def cell(k, x):
             if k == "max_range_m":
                 return fmt_range(x)
-            return fmt_num(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else str(x if x is not None
-                                                                                                 else "—")
+            return fmt_num(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else str(DASH if x is None else x)
         doc.table([c for _, c in cols], [[cell(k, r.get(k)) for k, _ in cols] for r in table],
                   caption="LED ranking for the mission (visibility.json 'table'): intensity and electrical power "
                   "needed at the mission range, margin = datasheet / required intensity (>= 1: detected), and "
@@ -177,7 +156,7 @@ def section_visibility(doc, res) -> None:
                 return fmt_num((r.get(k) or {}).get("extinction"))
             rows.append([f"{r.get('colour', '')} {r.get('printed_wavelength_nm', '')}",
                          str(r.get("elterman_wavelength_nm", "")), fmt_num(r.get("altitude_km")), e("printed"),
-                         e("corrected"), e("rebuilt"), e("meant"), "; ".join(map(str, r.get("flags") or [])) or "—"])
+                         e("corrected"), e("rebuilt"), e("meant"), "; ".join(map(str, r.get("flags") or [])) or DASH])
         doc.table(["printed as", "Elterman nm", "h km", "printed", "corrected", "rebuilt", "at the label nm", "flags"],
                   rows, size=6.5, align=["left"] + ["right"] * 6 + ["left"],
                   caption="Total extinction (km^-1) as printed in the study, corrected for its typing slips, "
