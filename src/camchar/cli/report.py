@@ -21,12 +21,15 @@ def report(
     out: Path = typer.Option(Path("camera.pdf"), "--out", "-o", help="PDF to write."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing PDF."),
     title: Optional[str] = typer.Option(None, "--title", help="Report title (default: from the folder name)."),
+    pixel_pitch_um: Optional[float] = typer.Option(None, "--pixel-pitch-um", min=0.01,
+                                                   help="Sensor pixel pitch in micrometres (the camera card then "
+                                                        "gives focal lengths in mm too)."),
     as_json: bool = typer.Option(False, "--json", help="Print what was written as JSON."),
 ) -> None:
     """Build the PDF characterisation report from result files only (exit 1 if parts were skipped)."""
     from camchar.reports import build_report
 
-    outcome = build_report(results_dir, out, title=title, force=force)
+    outcome = build_report(results_dir, out, title=title, force=force, pixel_pitch_um=pixel_pitch_um)
     if as_json:
         print_json({"path": str(outcome.path), "pages": outcome.n_pages, "sections": outcome.sections,
                     "skipped": [{"part": s.part, "reason": s.reason, "path": s.path} for s in outcome.skipped],

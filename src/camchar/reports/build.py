@@ -48,7 +48,7 @@ class ReportOutcome:
 
 
 def build_report(results_dir: str | Path, out: str | Path, title: str | None = None, force: bool = False,
-                 results: Results | None = None) -> ReportOutcome:
+                 results: Results | None = None, pixel_pitch_um: float | None = None) -> ReportOutcome:
     """Write the characterisation report for ``results_dir`` to ``out`` (PDF).
 
     Parameters
@@ -61,6 +61,8 @@ def build_report(results_dir: str | Path, out: str | Path, title: str | None = N
         Report title; default "Camera characterisation: <folder name>".
     results : Results, optional
         Already loaded results (skips reading ``results_dir`` again).
+    pixel_pitch_um : float, optional
+        The sensor's pixel pitch (micrometres): the camera card adds focal lengths in mm.
 
     Raises
     ------
@@ -71,6 +73,10 @@ def build_report(results_dir: str | Path, out: str | Path, title: str | None = N
     t0 = time.perf_counter()
     out = check_writable(Path(out), force)
     res = results if results is not None else load_results(results_dir)
+    if pixel_pitch_um is not None:
+        if not pixel_pitch_um > 0:
+            raise InputError(f"pixel pitch must be positive, got {pixel_pitch_um} um")
+        res.pixel_pitch_um = float(pixel_pitch_um)
     if res.empty:
         bad = [s for s in res.skipped if s.path]
         if bad:  # every result file found is unreadable: a report of nothing but its skipped list is no report

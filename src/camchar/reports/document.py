@@ -206,19 +206,24 @@ class Document:
         self.y += lead * 0.5
 
     def table(self, header: Sequence[str], rows: Sequence[Sequence[object]], size: float = 7.5,
-              align: Sequence[str] | None = None, caption: str | None = None) -> None:
+              align: Sequence[str] | None = None, caption: str | None = None, width_in: float | None = None,
+              header_row: bool = True) -> None:
         """A ruled table of text cells; columns sized to their contents, split across pages.
 
         Numbers should arrive already formatted as strings (the report decides the digits).
+        ``width_in`` limits the table's width (default: the text width); without ``header_row``
+        the first column is set in bold instead (a key-value table).
         """
         header = [str(h) for h in header]
         rows = [["" if c is None else str(c) for c in r] for r in rows]
         n = len(header)
         pad = 6.0
-        avail = self.width_in * 72
+        avail = (width_in or self.width_in) * 72
         while True:
+            body_weight = ["normal"] * n if header_row else ["bold"] + ["normal"] * (n - 1)
             widths = [max([text_width_pt(header[j], size, weight="bold")]
-                          + [text_width_pt(r[j], size) for r in rows if j < len(r)]) + pad for j in range(n)]
+                          + [text_width_pt(r[j], size, weight=body_weight[j]) for r in rows if j < len(r)]) + pad
+                      for j in range(n)]
             if sum(widths) <= avail or size <= 5.5:
                 break
             size -= 0.5
@@ -235,9 +240,10 @@ class Document:
         def draw_header():
             self._rule(self.left, x_end, self.y, lw=0.8)
             self.y += 0.03
-            self._cells(header, x, widths, align, size, "bold")
-            self.y += lead
-            self._rule(self.left, x_end, self.y - 0.03, lw=0.5)
+            if header_row:
+                self._cells(header, x, widths, align, size, "bold")
+                self.y += lead
+                self._rule(self.left, x_end, self.y - 0.03, lw=0.5)
 
         self.ensure(lead * min(len(rows) + 2, 6) + (0.3 if caption else 0))
         if caption:
@@ -248,7 +254,11 @@ class Document:
                 self._rule(self.left, x_end, self.y, lw=0.8)
                 self.new_page()
                 draw_header()
-            self._cells(r, x, widths, align, size, "normal")
+            if header_row:
+                self._cells(r, x, widths, align, size, "normal")
+            else:
+                self._cells(r[:1], x, widths, align, size, "bold")
+                self._cells(["", *r[1:]], x, widths, align, size, "normal")
             self.y += lead
         self._rule(self.left, x_end, self.y - 0.02, lw=0.8)
         self.y += 0.12
@@ -284,6 +294,12 @@ class Document:
         if caption:
             self.paragraph(caption, size=7.5, color="0.25")
         return out
+
+    def axes_at(self, x_in: float, y_in: float, width_in: float, height_in: float):
+        """One axes at a fixed place on the current page (top-left corner ``x_in, y_in`` from the
+        page's top-left), leaving the cursor where it is: for a figure beside a table."""
+        rect = [self._fx(x_in), self._fy(y_in + height_in), width_in / PAGE_SIZE_IN[0], height_in / PAGE_SIZE_IN[1]]
+        return self.fig.add_axes(rect)
 
     # --- end ---------------------------------------------------------------------------
     def close(self) -> int:

@@ -24,7 +24,7 @@ import numpy as np
 __all__ = [
     "coverage_grid", "draw_coverage", "draw_view", "draw_residual_vectors", "draw_residual_hist",
     "draw_per_view_rms", "distortion_field", "draw_vector_field", "model_difference",
-    "draw_scalar_map", "frame_image", "hatch_cell",
+    "draw_scalar_map", "frame_image", "hatch_cell", "draw_distortion_grid",
 ]
 
 
@@ -153,16 +153,6 @@ def draw_per_view_rms(ax, rms_px: np.ndarray, flagged: np.ndarray | None = None,
     ax.set_xlim(-0.7, rms.size - 0.3)
 
 
-def _pinhole_reference(model):
-    """Focal length and centre of the pinhole that matches ``model`` at the optical axis."""
-    c = model.project(np.array([0.0, 0.0, 1.0]))
-    e = 1e-3
-    px = model.project(np.array([[e, 0.0, 1.0], [0.0, e, 1.0]]))
-    fx = (px[0, 0] - c[0]) / e
-    fy = (px[1, 1] - c[1]) / e
-    return np.array([fx, fy]), c
-
-
 def distortion_field(model, step: int = 32):
     """Displacement of ``model``'s pixels from the pinhole with the same axis and focal length.
 
@@ -176,7 +166,9 @@ def distortion_field(model, step: int = 32):
     """
     grid = model.pixel_grid(step)
     rays = model.unproject(grid)
-    f, c = _pinhole_reference(model)
+    from camchar.reports.lens import axis_pinhole
+
+    f, c = axis_pinhole(model)
     with np.errstate(divide="ignore", invalid="ignore"):
         z = np.where(rays[:, 2] > 1e-6, rays[:, 2], np.nan)
         pin = np.column_stack([f[0] * rays[:, 0] / z + c[0], f[1] * rays[:, 1] / z + c[1]])
@@ -249,3 +241,35 @@ def model_difference(model_a, model_b, step: int = 16, observed: np.ndarray | No
     from camchar.calib.diagnostics import projection_diff_map
 
     return projection_diff_map(model_a, model_b, step_px=step, observed=observed)
+
+
+def draw_distortion_grid(ax, model, n_lines: int = 9, max_angle_deg: float = 80.0) -> None:
+    """A square grid as the lens images it: straight lines of the axis pinhole (dashed grey) and
+    the same lines through ``model`` (red), over the image frame.
+
+    The grid spans the rays of the image edges, up to ``max_angle_deg`` from the axis (a pinhole
+    cannot image rays at 90 degrees, so very wide lenses show their central part).
+    """
+    from matplotlib.patches import Rectangle
+
+    from camchar.reports.lens import axis_pinhole, corner_pixels
+
+    w, h = model.image_size
+    f, c = axis_pinhole(model)
+    edge = np.vstack([corner_pixels(model.image_size), [[0, c[1]], [w - 1, c[1]], [c[0], 0], [c[0], h - 1]]])
+    r = model.unproject(edge)
+    lim = np.tan(np.radians(max_angle_deg))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = np.abs(r[:, :2] / np.where(r[:, 2:] > 1e-9, r[:, 2:], np.nan))
+    xmax = float(np.nanmin([np.nanmax(np.r_[xy[:, 0], 0.0]), lim])) or lim
+    ymax = float(np.nanmin([np.nanmax(np.r_[xy[:, 1], 0.0]), lim])) or lim
+    t = np.linspace(-1.0, 1.0, 81)
+    for k in np.linspace(-1.0, 1.0, n_lines):
+        for line in (np.column_stack([np.full_like(t, k * xmax), t * ymax]),
+                     np.column_stack([t * xmax, np.full_like(t, k * ymax)])):
+            pin = line * f + c
+            ax.plot(pin[:, 0], pin[:, 1], color="0.6", lw=0.4, ls="--")
+            px = model.project(np.column_stack([line, np.ones(len(line))]))
+            ax.plot(px[:, 0], px[:, 1], color="tab:red", lw=0.7)
+    ax.add_patch(Rectangle((-0.5, -0.5), w, h, fill=False, lw=0.8, color="k"))
+    frame_image(ax, model.image_size)

@@ -98,6 +98,8 @@ class Results:
     visibility: dict | None = None
     visibility_path: Path | None = None
     skipped: list[Skipped] = field(default_factory=list)
+    #: The sensor's pixel pitch given by the user (``camchar report --pixel-pitch-um``), for focal lengths in mm.
+    pixel_pitch_um: float | None = None
 
     @property
     def empty(self) -> bool:

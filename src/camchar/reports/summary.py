@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from camchar.calib.result import StoredCalibration
 from camchar.reports import colour as C
+from camchar.reports.card import draw_card, led_rows
 from camchar.reports.format import DASH, fmt_mrad, fmt_num, fmt_px, is_num
 from camchar.reports.results import FILL_COMMANDS, Results
 
@@ -60,36 +61,35 @@ def _warnings(res: Results) -> list[str]:
 
 def section_summary(doc, res: Results) -> None:
     doc.heading("1 Summary")
-    rows = []
     for cr in res.calibrations:
-        cal = cr.cal
-        w, h = cal.image_size
-        rec = cal.recommended.model if cal.recommended else DASH
-        rows.append([cr.name, f"{w} x {h}", board_text(cal), str(cal.data.n_views_total or DASH),
-                     str(cal.data.n_views_used or DASH), str(len(cal.data.rejected)), rec])
-    doc.paragraph(f"Results folder: {res.root}.")
+        draw_card(doc, cr.name, cr.cal, res.pixel_pitch_um)
+    if not res.calibrations:
+        doc.paragraph("No calibration results: run " + FILL_COMMANDS["calibration"] + ".", color="0.35")
+    leds = led_rows(res)
+    if leds:
+        doc.heading("LED", 2)
+        doc.table(["", ""], leds, align=["left", "left"], size=7.5, header_row=False)
+        if res.visibility and res.visibility.get("recommendation"):
+            doc.paragraph(f"LED visibility: {res.visibility['recommendation']}", size=7.5)
+        for cam, v in C.led_recommendations(res.colour or {}).items():
+            doc.paragraph(f"Colour, recommended LED detector: {v}.", size=7.5)
+    doc.heading("Data and warnings", 2)
+    doc.paragraph(f"Results folder: {res.root}.", size=7.5)
     dates = sorted({str(x) for x in [*(cr.cal.created for cr in res.calibrations),
                                       (res.colour or {}).get("created"), (res.visibility or {}).get("created")] if x})
     if dates:
-        doc.paragraph("Results created: " + ", ".join(dates) + ".")
+        doc.paragraph("Results created: " + ", ".join(dates) + ".", size=7.5)
+    rows = []
+    for cr in res.calibrations:
+        cal = cr.cal
+        rows.append([cr.name, board_text(cal), str(cal.data.n_views_total or DASH), str(cal.data.n_views_used or DASH),
+                     str(len(cal.data.rejected)), str(cal.data.n_points_used or DASH)])
     if rows:
-        doc.table(["calibration set", "image (px)", "board", "views found", "used", "rejected", "recommended"],
-                  rows, caption="Data used (from each calibration.json).")
-        for cr in res.calibrations:
-            s = recommendation_sentence(cr.cal)
-            if s:
-                doc.paragraph(f"{cr.name}: {s}", weight="bold")
-    else:
-        doc.paragraph("No calibration results: run " + FILL_COMMANDS["calibration"] + ".", color="0.35")
-    if res.colour:
-        for cam, v in C.led_recommendations(res.colour).items():
-            doc.paragraph(f"Colour, recommended LED detector: {v}.")
-    if res.visibility and res.visibility.get("recommendation"):
-        doc.paragraph(f"LED visibility: {res.visibility['recommendation']}")
-    doc.heading("Warnings", 2)
+        doc.table(["calibration set", "board", "views found", "used", "rejected", "points used"], rows, size=7)
+    doc.heading("Warnings", 3)
     warn = _warnings(res)
     if warn:
-        doc.bullets(warn, color="darkred")
+        doc.bullets(warn, color="darkred", size=7.5)
     else:
         doc.paragraph("None recorded in the result files.")
     skipped_list(doc, res)
@@ -97,7 +97,7 @@ def section_summary(doc, res: Results) -> None:
 
 def skipped_list(doc, res: Results) -> None:
     """What was skipped (and why), and which sections had no data (and the command that fills them)."""
-    doc.heading("Skipped", 2)
+    doc.heading("Skipped", 3)
     if res.skipped:
         doc.paragraph("These parts are missing from this report:", weight="bold")
         doc.bullets([s.line() for s in res.skipped], color="darkred")
