@@ -44,6 +44,8 @@ __all__ = ["Document", "PAGE_SIZE_IN", "text_width_pt"]
 #: A4 portrait, inches.
 PAGE_SIZE_IN = (8.27, 11.69)
 _MARGIN_IN = (0.75, 0.7, 0.75, 0.75)  # left, top, right, bottom
+#: A section (level-1 heading) starts on the current page when at least this much of it is left.
+_SECTION_MIN_ROOM_IN = 4.0
 _SANS = "DejaVu Sans"
 _MONO = "DejaVu Sans Mono"
 _TTP = TextToPath()
@@ -154,10 +156,10 @@ class Document:
 
     # --- flowing content ---------------------------------------------------------------
     def heading(self, text: str, level: int = 1) -> None:
-        """A section (level 1, new page) or subsection (level 2) heading."""
+        """A section (level 1: a new page unless most of this one is left) or subsection (level 2, 3) heading."""
         size = {1: 15, 2: 11.5, 3: 9.5}[level]
         if level == 1:
-            if self._first_on_page and self.fig is not None:
+            if self.fig is not None and (self._first_on_page or self.room() >= _SECTION_MIN_ROOM_IN):
                 self._first_on_page = False
                 self.space(0.15)
             else:

@@ -20,7 +20,8 @@ from camchar.reports import figures as F
 from camchar.reports.format import fmt_deg, fmt_mrad, fmt_num, fmt_px, fmt_std, is_num
 from camchar.reports.results import CalibrationSet, Results, Skipped
 
-__all__ = ["section_geometry", "model_label", "accuracy_line", "strong_correlations", "reference_model"]
+__all__ = ["section_geometry", "model_label", "accuracy_line", "strong_correlations", "correlation_line",
+           "reference_model", "param_rows", "param_table", "section_coefficients", "BODY_TABLE_MAX_PARAMS"]
 
 
 def model_label(fit: StoredFit) -> str:
@@ -58,27 +59,50 @@ def strong_correlations(fit: StoredFit, threshold: float = 0.95) -> list[tuple[s
     return [(names[a], names[b], float(c)) for a, b, c in zip(i[keep][order], j[keep][order], r[keep][order])]
 
 
-def _param_table(doc, fit: StoredFit) -> None:
+#: Models with more parameters than this have their coefficient table in the appendix.
+BODY_TABLE_MAX_PARAMS = 12
+
+
+def param_rows(fit: StoredFit) -> list[list[str]]:
+    """``[name, value, std dev | "fixed"]`` per parameter, as stored."""
     fixed = set(fit.fixed)
-    rows = [[n, fmt_num(v), "fixed" if (n in fixed and not np.isfinite(s)) else fmt_std(s)]
+    return [[n, fmt_num(v), "fixed" if (n in fixed and not np.isfinite(s)) else fmt_std(s)]
             for n, v, s in zip(fit.param_names, fit.params, fit.param_std)]
-    if not rows:
-        return
+
+
+def param_table(doc, fit: StoredFit, label: str) -> None:
+    """The coefficient table, in column groups read top to bottom when long (spline models)."""
+    rows = param_rows(fit)
     header = ["parameter", "value", "std dev"]
-    cap = f"{fit.name}: fitted parameters with standard deviations (calibration.json)."
-    if len(rows) > 24:  # long (spline) parameter lists: side-by-side column groups, read down each group
+    cap = f"{label}: fitted parameters with standard deviations (calibration.json)."
+    if len(rows) > 24:
         g = 4
-        n = int(math.ceil(len(rows) / g))
+        n = math.ceil(len(rows) / g)
         cols = [rows[k * n:(k + 1) * n] for k in range(g)]
-        rows = [sum((c[i] if i < len(c) else ["", "", ""] for c in cols), []) for i in range(n)]
+        rows = [[c for col in cols for c in (col[i] if i < len(col) else ["", "", ""])] for i in range(n)]
         header = header * g
         cap = cap[:-1] + f", {len(fit.param_names)} parameters in {g} column groups read top to bottom."
     doc.table(header, rows, caption=cap, size=7 if len(header) == 3 else 6.5)
+
+
+def correlation_line(fit: StoredFit, most: int = 6) -> str | None:
+    """The strongly correlated pairs (|r| >= 0.95), strongest first, or None."""
     pairs = strong_correlations(fit)
-    if pairs:
-        doc.paragraph("Strongly correlated parameters (|r| >= 0.95): "
-                      + "; ".join(f"{a}-{b} {r:+.3f}" for a, b, r in pairs[:12])
-                      + ("; ..." if len(pairs) > 12 else "") + ".", color="darkred")
+    if not pairs:
+        return None
+    return (f"{len(pairs)} strongly correlated parameter pair(s) (|r| >= 0.95), the strongest: "
+            + "; ".join(f"{a}-{b} {r:+.3f}" for a, b, r in pairs[:most]) + ("; ..." if len(pairs) > most else "") + ".")
+
+
+def _parameters(doc, cr: CalibrationSet, fit: StoredFit) -> None:
+    if len(fit.param_names) > BODY_TABLE_MAX_PARAMS:
+        doc.paragraph(f"{len(fit.param_names)} parameters ({fit.n_free} free): the coefficient table is in "
+                      "Appendix B.", size=7.5)
+    elif fit.param_names:
+        param_table(doc, fit, fit.name)
+    line = correlation_line(fit)
+    if line:
+        doc.paragraph(line, color="darkred", size=7.5)
 
 
 def reference_model(cr: CalibrationSet, exclude: str) -> StoredFit | None:
@@ -93,26 +117,99 @@ def section_geometry(doc, res: Results) -> None:
     if not res.calibrations:
         return
     doc.heading("3 Geometry")
-    doc.paragraph("One subsection per fitted model: parameters, residuals, per-view RMS, distortion, and "
-                  "(for the polynomial angle models) the angle maps and their systematic error. All numbers "
-                  "are those stored in calibration.json; maps are evaluated from the stored models.")
+    doc.paragraph("One subsection per fitted model, the recommended one first and in full, the others compact. "
+                  "All numbers are those stored in calibration.json; maps are evaluated from the stored models. "
+                  "How to read the figures:", size=8)
+    doc.bullets(FIGURE_NOTES, size=7.5, color="0.25")
     for cr in res.calibrations:
-        for fit in cr.models.values():
+        rec = cr.cal.recommended.model if cr.cal.recommended else None
+        for fit in sorted(cr.models.values(), key=lambda f: f.name != rec):
             try:
-                _geometry_model(doc, cr, fit)
+                _geometry_model(doc, cr, fit, full=fit.name == rec)
             except Exception as e:  # noqa: BLE001 - one broken model must not lose the report
                 res.skipped.append(Skipped(f"{cr.name}/{fit.name} geometry", f"{type(e).__name__}: {e}", str(cr.path)))
                 doc.paragraph(f"(the rest of {fit.name} could not be drawn: {type(e).__name__}: {e})", color="darkred")
 
 
-def _geometry_model(doc, cr: CalibrationSet, fit: StoredFit) -> None:
-    doc.heading(f"{cr.name} / {model_label(fit)}", 2)
+def _geometry_model(doc, cr: CalibrationSet, fit: StoredFit, full: bool) -> None:
+    doc.heading(f"{cr.name} / {model_label(fit)}" + (" (recommended)" if full else ""), 2)
     doc.paragraph(accuracy_line(fit))
     for w in fit.warnings:
-        doc.paragraph(f"Warning: {w}", color="darkred")
-    _param_table(doc, fit)
-    _residual_figures(doc, cr, fit)
-    _map_figures(doc, cr, fit)
+        doc.paragraph(f"Warning: {w}", color="darkred", size=7.5)
+    _parameters(doc, cr, fit)
+    _outliers_line(doc, fit)
+    panels = _residual_panels(fit) + _map_panels(cr, fit)
+    if full:  # the recommended model: residuals large, then the maps
+        res_p = [p for p in panels if p in ("vectors", "hist")]
+        _draw_panels(doc, cr, fit, res_p, 2.7, ncols=2)
+        _draw_panels(doc, cr, fit, [p for p in panels if p == "per_view"], 1.9, ncols=1)
+        _draw_panels(doc, cr, fit, [p for p in panels if p not in res_p and p != "per_view"], 2.45)
+    else:
+        _draw_panels(doc, cr, fit, panels, 2.3)
+    if fit.uncertainty_error:
+        doc.paragraph(f"Projection uncertainty: not available ({fit.uncertainty_error}).", size=7, color="0.35")
+    elif fit.uncertainty is None:
+        doc.paragraph("Projection uncertainty: not stored for this model.", size=7, color="0.35")
+
+
+#: The figure captions, said once at the top of the section.
+FIGURE_NOTES = [
+    "Residual vectors: observed minus predicted at each feature, magnified (factor in the title; colour = length "
+    "in px). Histogram: the x and y residual components.",
+    "Per-view RMS (px) after outlier rejection; red = view holding rejected outliers; dashed = median.",
+    "Distortion: displacement of the model's pixels from a pinhole with the same optical axis and focal length "
+    "(arrows scaled to the grid; contours in px).",
+    "Azimuth and inclination (polynomial angle models): each pixel's ray angles, the Mfitvid angle maps.",
+    "Difference: reprojection difference to the recommended model (or the best non-polynomial one) after the best "
+    "rotation fitted where there were observations (mrcal's 'diff'; hatched: cells no view reached; colour scale "
+    "capped at the 95th percentile; the title prints calibration.json's model_diff maxima over the whole image and "
+    "over the observed cells); for a polynomial model this is its systematic error.",
+    "Projection uncertainty: mrcal's worst-direction standard deviation (rays at infinity) from the fit's "
+    "covariance, as stored in calibration.json.",
+]
+
+
+def _residual_panels(fit: StoredFit) -> list[str]:
+    out = []
+    if fit.residuals is not None and len(fit.residuals.observed_px):
+        out += ["vectors", "hist"]
+    if fit.per_view_rms_px is not None and fit.per_view_rms_px.size:
+        out.append("per_view")
+    return out
+
+
+def _map_panels(cr: CalibrationSet, fit: StoredFit) -> list[str]:
+    return (["distortion"] + (["az", "el"] if fit.camera.name == "poly" else [])
+            + (["diff"] if reference_model(cr, fit.name) else []) + (["unc"] if fit.uncertainty is not None else []))
+
+
+def _draw_panels(doc, cr: CalibrationSet, fit: StoredFit, panels: list[str], row_h: float, ncols: int = 3) -> None:
+    if not panels:
+        return
+    for k in range(0, len(panels), ncols):  # one band per row, so that rows fill the foot of a page
+        row = panels[k:k + ncols]
+        axs = doc.axes(row_h, ncols=ncols, wspace_in=0.75 if ncols == 3 else 0.55)
+        for ax, p in zip(axs, row):
+            _PANELS[p](doc, ax, cr, fit)
+        for ax in axs[len(row):]:
+            ax.set_axis_off()
+
+
+def _outliers_line(doc, fit: StoredFit) -> None:
+    if not fit.outliers:
+        return
+
+    def one(o):
+        return (f"{_stem(o.view)} point {o.point if o.point is not None else '?'}"
+                + (f" ({o.residual_px:.2f} px)" if is_num(o.residual_px) else ""))
+    why = next((o.reason for o in fit.outliers if o.reason), None)
+    doc.paragraph(f"Outliers rejected: {len(fit.outliers)}: " + "; ".join(one(o) for o in fit.outliers[:12])
+                  + ("; ..." if len(fit.outliers) > 12 else "") + "." + (f" First reason: {why}." if why else ""),
+                  size=7)
+    flags = _outlier_views(fit)
+    if flags.any():
+        doc.paragraph("Views holding outliers: " + ", ".join(_stem(v) for v, f in zip(fit.views, flags) if f) + ".",
+                      size=7)
 
 
 def _outlier_views(fit: StoredFit) -> np.ndarray:
@@ -121,70 +218,57 @@ def _outlier_views(fit: StoredFit) -> np.ndarray:
     return np.array([v in bad for v in fit.views], bool)
 
 
-def _residual_figures(doc, cr: CalibrationSet, fit: StoredFit) -> None:
+def _panel_vectors(doc, ax, cr, fit):
     r = fit.residuals
-    if r is not None and len(r.observed_px):
-        ax1, ax2 = doc.axes(2.7, ncols=2, caption="Left: residuals (observed minus predicted) at each feature, "
-                            "magnified (colour = length in px). Right: histogram of the residual components.")
-        s = F.draw_residual_vectors(ax1, r.observed_px, r.residual_px, cr.image_size)
-        ax1.set_title(f"residual vectors (x{s:.0f})")
-        F.draw_residual_hist(ax2, r.residual_px)
-        ax2.set_title("residuals")
+    s = F.draw_residual_vectors(ax, r.observed_px, r.residual_px, cr.image_size)
+    ax.set_title(f"residual vectors (x{s:.0f})")
+
+
+def _panel_hist(doc, ax, cr, fit):
+    F.draw_residual_hist(ax, fit.residuals.residual_px)
+    ax.set_title("residuals")
+
+
+def _panel_per_view(doc, ax, cr, fit):
     pv = fit.per_view_rms_px
-    if pv is not None and pv.size:
-        flags = _outlier_views(fit) if len(fit.views) == pv.size else np.zeros(pv.size, bool)
-        (ax,) = doc.axes(1.9, caption="Per-view RMS (px) after outlier rejection; red = view holding rejected "
-                         "outliers; dashed = median.")
-        F.draw_per_view_rms(ax, pv, flags, [str(i) for i in range(len(pv))])
-        if flags.any():
-            doc.paragraph("Views holding outliers: " + ", ".join(
-                _stem(v) for v, f in zip(fit.views, flags) if f) + ".", size=7.5)
-    if fit.outliers:
-        def one(o):
-            return (f"{_stem(o.view)} point {o.point if o.point is not None else '?'}"
-                    + (f" ({o.residual_px:.2f} px)" if is_num(o.residual_px) else ""))
-        why = next((o.reason for o in fit.outliers if o.reason), None)
-        doc.paragraph(f"Outliers rejected: {len(fit.outliers)}: " + "; ".join(one(o) for o in fit.outliers[:12])
-                      + ("; ..." if len(fit.outliers) > 12 else "") + "." + (f" First reason: {why}." if why else ""),
-                      size=7)
+    flags = _outlier_views(fit) if len(fit.views) == pv.size else np.zeros(pv.size, bool)
+    F.draw_per_view_rms(ax, pv, flags, [str(i) for i in range(len(pv))])
+    ax.set_title("per-view RMS (px)")
+
+
+def _panel_distortion(doc, ax, cr, fit):
+    g, d = F.distortion_field(fit.camera)
+    F.draw_vector_field(ax, g, d, cr.image_size, label="distortion from pinhole (px)")
+
+
+def _panel_angle(which: int):
+    def draw(doc, ax, cr, fit):
+        g = fit.camera.pixel_grid(24)
+        ang = np.degrees(fit.camera.angles(g))
+        mm = F.draw_scalar_map(ax, g, ang[:, which], cr.image_size, cmap="coolwarm",
+                               label="azimuth (deg)" if which == 0 else "inclination (deg)")
+        doc.fig.colorbar(mm, ax=ax, shrink=0.8)
+    return draw
+
+
+def _panel_diff(doc, ax, cr, fit):
+    _draw_diff(doc, ax, cr, fit, reference_model(cr, fit.name))
+
+
+def _panel_unc(doc, ax, cr, fit):
+    _draw_uncertainty(doc, ax, fit, cr.image_size)
+
+
+#: Panel name -> function(doc, ax, calibration set, fit) drawing it.
+_PANELS = {"vectors": _panel_vectors, "hist": _panel_hist, "per_view": _panel_per_view,
+           "distortion": _panel_distortion, "az": _panel_angle(0), "el": _panel_angle(1), "diff": _panel_diff,
+           "unc": _panel_unc}
 
 
 def _stem(name: str) -> str:
     from pathlib import Path
 
     return Path(name).stem
-
-
-def _map_figures(doc, cr: CalibrationSet, fit: StoredFit) -> None:
-    model = fit.camera
-    size = cr.image_size
-    ref = reference_model(cr, fit.name)
-    panels = ["distortion"] + (["az", "el"] if model.name == "poly" else []) + (["diff"] if ref else []) \
-        + (["unc"] if fit.uncertainty is not None else [])
-    nrows = int(math.ceil(len(panels) / 3))
-    axs = doc.axes(2.45 * nrows, ncols=3, nrows=nrows, hspace_in=0.6, wspace_in=0.75,
-                   caption=_map_caption(panels, ref.name if ref else None))
-    for ax, p in zip(axs, panels):
-        if p == "distortion":
-            g, d = F.distortion_field(model)
-            F.draw_vector_field(ax, g, d, size, label="distortion from pinhole (px)")
-        elif p in ("az", "el"):
-            g = model.pixel_grid(24)
-            ang = np.degrees(model.angles(g))
-            mm = F.draw_scalar_map(ax, g, ang[:, 0 if p == "az" else 1], size,
-                                   label="azimuth (deg)" if p == "az" else "inclination (deg)", cmap="coolwarm")
-            doc.fig.colorbar(mm, ax=ax, shrink=0.8)
-        elif p == "diff":
-            _draw_diff(doc, ax, cr, fit, ref)
-        elif p == "unc":
-            _draw_uncertainty(doc, ax, fit, size)
-    for ax in axs[len(panels):]:
-        ax.set_axis_off()
-    if fit.uncertainty_error:
-        doc.paragraph(f"Projection uncertainty: not available ({fit.uncertainty_error}).", size=7.5, color="0.35")
-    elif fit.uncertainty is None:
-        doc.paragraph("Projection uncertainty over the image: not stored for this model (the mrcal fits, "
-                      "e.g. --models mrcal-splined, store it in extra.uncertainty).", size=7.5, color="0.35")
 
 
 def _draw_uncertainty(doc, ax, fit: StoredFit, size) -> None:
@@ -218,17 +302,13 @@ def _draw_diff(doc, ax, cr: CalibrationSet, fit: StoredFit, ref: StoredFit) -> N
         ax.set_title(f"vs {ref.name}: max {np.nanmax(diff):.3f} px (not in model_diff)", fontsize=6.5)
 
 
-def _map_caption(panels, ref_name):
-    bits = ["distortion: displacement of the model's pixels from a pinhole with the same optical axis and "
-            "focal length (arrows scaled to the grid; contours in px)"]
-    if "az" in panels:
-        bits.append("azimuth and inclination of each pixel's ray (the Mfitvid angle maps)")
-    if "diff" in panels:
-        bits.append(f"reprojection difference to {ref_name} after the best rotation fitted where there were "
-                    "observations (mrcal's 'diff'; hatched: cells no view reached; colour scale capped at the 95th "
-                    "percentile; the title prints calibration.json's model_diff maxima over the whole image and "
-                    "over the observed cells); for a polynomial model this is its systematic error")
-    if "unc" in panels:
-        bits.append("mrcal's projection uncertainty (worst-direction standard deviation, rays at infinity) from "
-                    "the fit's covariance, as stored in extra.uncertainty")
-    return "Maps: " + "; ".join(bits) + "."
+def section_coefficients(doc, res: Results) -> None:
+    """Appendix B: the coefficient tables too long for the body (spline and polynomial models)."""
+    long = [(cr, f) for cr in res.calibrations for f in cr.models.values()
+            if len(f.param_names) > BODY_TABLE_MAX_PARAMS]
+    if not long:
+        return
+    doc.heading("Appendix B: model coefficients")
+    for cr, fit in long:
+        doc.heading(f"{cr.name} / {model_label(fit)}", 3)
+        param_table(doc, fit, f"{cr.name} / {fit.name}")

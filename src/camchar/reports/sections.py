@@ -14,7 +14,7 @@ from camchar.reports.appendix import section_appendix
 from camchar.reports.colour import section_colour
 from camchar.reports.comparison import section_comparison
 from camchar.reports.dataset import section_data
-from camchar.reports.geometry import section_geometry
+from camchar.reports.geometry import section_coefficients, section_geometry
 from camchar.reports.results import Results
 from camchar.reports.summary import section_summary
 from camchar.reports.visibility import section_visibility
@@ -30,4 +30,5 @@ SECTIONS: dict[str, Callable[[Any, Results], None]] = {
     "colour": section_colour,
     "visibility": section_visibility,
     "appendix": section_appendix,
+    "coefficients": section_coefficients,
 }
