@@ -529,8 +529,8 @@ def load_calibration(path) -> StoredCalibration:
     ...      "recommended": {"model": "pinhole", "reason": "only one"}, "future_key": 1}
     >>> _ = atomic_write_json(p, d)
     >>> c = load_calibration(p)
-    >>> c.image_size, c.recommended_fit.camera.params[0], c.recommended_fit.rms_per_point_px
-    ((640, 480), np.float64(500.0), None)
+    >>> c.image_size, float(c.recommended_fit.camera.params[0]), c.recommended_fit.rms_per_point_px
+    ((640, 480), 500.0, None)
     """
     path = Path(path)
     d = read_json(path, SCHEMA, "camchar calibration")

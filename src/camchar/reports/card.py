@@ -17,7 +17,7 @@ Examples
 >>> cal = StoredCalibration(path=None, image_size=(640, 480), models={"h": fit}, recommended=Recommendation("h", "only one"))
 >>> rows = dict(card_rows(cal, pixel_pitch_um=3.0))
 >>> rows["focal length"], rows["angle per pixel, centre"]
-('500.0 x 500.0 px = 1.500 mm', '2.000 x 2.000 mrad')
+('500.0 x 500.0 px = 1.500 x 1.500 mm', '2.000 x 2.000 mrad')
 """
 
 from __future__ import annotations
