@@ -1,6 +1,7 @@
 """A flowing A4 document drawn with matplotlib alone: headings, wrapped text, tables, figures.
 
-Every page is one matplotlib figure saved into a multi-page PDF (``PdfPages``) with TrueType
+Every page is one matplotlib :class:`~matplotlib.figure.Figure` (made without pyplot, so the
+caller's backend and figure list are untouched) saved into a multi-page PDF (``PdfPages``) with TrueType
 (Type 42) fonts, so text and table cells are real, selectable, searchable text and plots stay
 vector graphics. Matplotlib alone was chosen over a layout library (fpdf2 2.9 was tried: it
 draws simple matplotlib SVGs but silently dropped figures with images, clip paths or colour
@@ -32,20 +33,19 @@ from pathlib import Path
 from typing import Sequence
 
 import matplotlib
-
-matplotlib.use("Agg", force=False)  # a report never needs a display
-
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
-from matplotlib.font_manager import FontProperties  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.textpath import TextToPath  # noqa: E402
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+from matplotlib.lines import Line2D
+from matplotlib.textpath import TextToPath
 
 __all__ = ["Document", "PAGE_SIZE_IN", "text_width_pt"]
 
 #: A4 portrait, inches.
 PAGE_SIZE_IN = (8.27, 11.69)
 _MARGIN_IN = (0.75, 0.7, 0.75, 0.75)  # left, top, right, bottom
+#: A section (level-1 heading) starts on the current page when at least this much of it is left.
+_SECTION_MIN_ROOM_IN = 4.0
 _SANS = "DejaVu Sans"
 _MONO = "DejaVu Sans Mono"
 _TTP = TextToPath()
@@ -113,7 +113,7 @@ class Document:
     def new_page(self) -> None:
         """Finish the current page (if any) and start a new one."""
         self._finish_page()
-        self.fig = plt.figure(figsize=PAGE_SIZE_IN)
+        self.fig = Figure(figsize=PAGE_SIZE_IN)  # not pyplot: no global figure list, no backend switch
         self.y = self.top
         self.n_pages += 1
 
@@ -123,7 +123,6 @@ class Document:
         self.fig.text(0.5, 0.35 / PAGE_SIZE_IN[1], f"{self.title}  —  page {self.n_pages}",
                       ha="center", va="bottom", fontsize=6.5, color="0.4")
         self._pdf.savefig(self.fig)
-        plt.close(self.fig)
         self.fig = None
 
     def room(self) -> float:
@@ -157,10 +156,10 @@ class Document:
 
     # --- flowing content ---------------------------------------------------------------
     def heading(self, text: str, level: int = 1) -> None:
-        """A section (level 1, new page) or subsection (level 2) heading."""
+        """A section (level 1: a new page unless most of this one is left) or subsection (level 2, 3) heading."""
         size = {1: 15, 2: 11.5, 3: 9.5}[level]
         if level == 1:
-            if self._first_on_page and self.fig is not None:
+            if self.fig is not None and (self._first_on_page or self.room() >= _SECTION_MIN_ROOM_IN):
                 self._first_on_page = False
                 self.space(0.15)
             else:
@@ -209,19 +208,24 @@ class Document:
         self.y += lead * 0.5
 
     def table(self, header: Sequence[str], rows: Sequence[Sequence[object]], size: float = 7.5,
-              align: Sequence[str] | None = None, caption: str | None = None) -> None:
+              align: Sequence[str] | None = None, caption: str | None = None, width_in: float | None = None,
+              header_row: bool = True) -> None:
         """A ruled table of text cells; columns sized to their contents, split across pages.
 
         Numbers should arrive already formatted as strings (the report decides the digits).
+        ``width_in`` limits the table's width (default: the text width); without ``header_row``
+        the first column is set in bold instead (a key-value table).
         """
         header = [str(h) for h in header]
         rows = [["" if c is None else str(c) for c in r] for r in rows]
         n = len(header)
         pad = 6.0
-        avail = self.width_in * 72
+        avail = (width_in or self.width_in) * 72
         while True:
+            body_weight = ["normal"] * n if header_row else ["bold"] + ["normal"] * (n - 1)
             widths = [max([text_width_pt(header[j], size, weight="bold")]
-                          + [text_width_pt(r[j], size) for r in rows if j < len(r)]) + pad for j in range(n)]
+                          + [text_width_pt(r[j], size, weight=body_weight[j]) for r in rows if j < len(r)]) + pad
+                      for j in range(n)]
             if sum(widths) <= avail or size <= 5.5:
                 break
             size -= 0.5
@@ -238,9 +242,10 @@ class Document:
         def draw_header():
             self._rule(self.left, x_end, self.y, lw=0.8)
             self.y += 0.03
-            self._cells(header, x, widths, align, size, "bold")
-            self.y += lead
-            self._rule(self.left, x_end, self.y - 0.03, lw=0.5)
+            if header_row:
+                self._cells(header, x, widths, align, size, "bold")
+                self.y += lead
+                self._rule(self.left, x_end, self.y - 0.03, lw=0.5)
 
         self.ensure(lead * min(len(rows) + 2, 6) + (0.3 if caption else 0))
         if caption:
@@ -251,7 +256,11 @@ class Document:
                 self._rule(self.left, x_end, self.y, lw=0.8)
                 self.new_page()
                 draw_header()
-            self._cells(r, x, widths, align, size, "normal")
+            if header_row:
+                self._cells(r, x, widths, align, size, "normal")
+            else:
+                self._cells(r[:1], x, widths, align, size, "bold")
+                self._cells(["", *r[1:]], x, widths, align, size, "normal")
             self.y += lead
         self._rule(self.left, x_end, self.y - 0.02, lw=0.8)
         self.y += 0.12
@@ -288,6 +297,12 @@ class Document:
             self.paragraph(caption, size=7.5, color="0.25")
         return out
 
+    def axes_at(self, x_in: float, y_in: float, width_in: float, height_in: float):
+        """One axes at a fixed place on the current page (top-left corner ``x_in, y_in`` from the
+        page's top-left), leaving the cursor where it is: for a figure beside a table."""
+        rect = [self._fx(x_in), self._fy(y_in + height_in), width_in / PAGE_SIZE_IN[0], height_in / PAGE_SIZE_IN[1]]
+        return self.fig.add_axes(rect)
+
     # --- end ---------------------------------------------------------------------------
     def close(self) -> int:
         """Write the last page and the file; returns the number of pages."""
@@ -304,9 +319,7 @@ class Document:
     def abort(self) -> None:
         """Close without caring about the result (used when building failed)."""
         try:
-            if self.fig is not None:
-                plt.close(self.fig)
-                self.fig = None
+            self.fig = None
             self._pdf.close()
         finally:
             self._rc.__exit__(None, None, None)

@@ -373,9 +373,9 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0,
         "max_mrad": float(dang.max() * 1e3), "rms_mrad": float(np.sqrt(np.mean(dang**2)) * 1e3),
     }
     if covered is not None and len(covered):
-        from camchar.calib.diagnostics import covered_cells
+        from camchar.calib.diagnostics import observed_cells
 
-        inside = covered_cells(px, np.asarray(covered, float), model.image_size) & np.isfinite(dpx)
+        inside = observed_cells(px, np.asarray(covered, float), model.image_size) & np.isfinite(dpx)
         if inside.any():
             err["covered_max_px"] = float(dpx[inside].max())
             err["covered_rms_px"] = float(np.sqrt(np.mean(dpx[inside] ** 2)))
