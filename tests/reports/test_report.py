@@ -188,7 +188,10 @@ def test_demo_runs_every_step_and_reports_every_section(tmp_path):
         assert (out / sub / det.views[0].image).is_file()  # image paths relative to the folder
         rec = cal["recommended"]["model"]
         assert fmt_px(cal["models"][rec]["rms_per_point_px"]) in text
-        assert cal["models"]["heikkila"]["rms_per_point_px"] < 0.2  # rendered, detected, fitted: sub-pixel
+        # rendered, detected, fitted: sub-pixel for the model recommended (the chessboard set's lens
+        # is a 150-degree fisheye that Heikkilä's pinhole cannot hold: the data add the wide models)
+        assert cal["models"][rec]["rms_per_point_px"] < 0.2
+        assert cal["data"]["model_selection"]["wide"] == (sub == "calibration")
     c = json.loads((out / "colour" / "colour.json").read_text())
     assert {r["camera"] for r in c["tables"]["summary"]} == {"eyecam", "consumer"}
     for cam, s in c["separability"].items():
