@@ -111,12 +111,12 @@ def grid_is_regular(pixels: np.ndarray, cols: int, rows: int, max_ratio: float =
     return True
 
 
-def _classic(gray, cols, rows, offset=(0, 0), whole=None):
+def _classic(gray, cols, rows, offset=(0, 0), whole=None, flags=CLASSIC_FLAGS):
     """``(corners or None, irregular, wide)``: ``irregular`` when the detector returned a grid
     that :func:`grid_is_regular` refused (a board is there, its corners are not all right);
     ``wide``: such a grid's corners when they pass the limits of a wide-angle lens
     (:data:`GRID_WIDE_STEP_RATIO`), kept as the last resort."""
-    ok, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=CLASSIC_FLAGS)
+    ok, corners = cv2.findChessboardCorners(gray, (cols, rows), flags=flags)
     if not (ok and corners is not None and len(corners) == cols * rows):
         return None, False, None
     c = corners.reshape(-1, 2).astype(float)
@@ -159,19 +159,24 @@ def _find(gray, cols, rows, classic, quick_first=False):
     small = small[:MAX_REGIONS]
     irregular, wide = False, None
     for x0, y0, x1, y1 in small:
-        # The board's region first: the detectors are several times faster on it, and the
-        # classic one (1-5 ms to find a board, tens of ms to fail on a crop) finds small, steep
-        # boards there that it misses in the full frame.
+        # The board's region first: the detectors are several times faster on it. Cheapest
+        # first: the classic detector on its histogram threshold alone (a few ms to find a
+        # board, a fifth of the adaptive search's cost to fail), SB, then the classic
+        # detector's adaptive search, which finds small, steep boards in the crop that it
+        # misses in the full frame.
         crop = np.ascontiguousarray(gray[y0:y1, x0:x1])
         off = np.array([x0, y0], float)
-        px, bad, w = _classic(crop, cols, rows, off, gray) if classic else (None, False, None)
-        irregular |= bad
-        wide = wide if wide is not None else w
-        if px is not None:
-            return px, _HOW["classic"] + " (board region)"
-        px = _sb(crop, cols, rows, 0, off)  # without NORMALIZE_IMAGE: with it, 2 fewer views on the real sets
-        if px is not None:
-            return px, _HOW["sb"] + " (board region)"
+        for step in _REGION_STEPS if classic else ("sb",):
+            if step == "sb":
+                px = _sb(crop, cols, rows, 0, off)  # without NORMALIZE_IMAGE: with it, 2 fewer views on the real sets
+                if px is not None:
+                    return px, _HOW["sb"] + " (board region)"
+                continue
+            px, bad, w = _classic(crop, cols, rows, off, gray, flags=_CLASSIC_STEP_FLAGS[step])
+            irregular |= bad
+            wide = wide if wide is not None else w
+            if px is not None:
+                return px, _HOW["classic"] + " (board region)"
     if small and not more and len(small) == len(boxes) and not irregular:
         # Every linked group of corners was searched and none is the board (too steep or
         # small for the detectors): the full frame holds nothing else that looks like one.
@@ -196,6 +201,9 @@ def _find(gray, cols, rows, classic, quick_first=False):
 
 
 _HOW = {"sb": "findChessboardCornersSB", "classic": "findChessboardCorners+cornerSubPix"}
+#: The detectors tried on a board region, in order (see :func:`_find`).
+_REGION_STEPS = ("classic-histogram", "sb", "classic-adaptive")
+_CLASSIC_STEP_FLAGS = {"classic-histogram": 0, "classic-adaptive": CLASSIC_FLAGS}
 
 
 def detect_chessboard(image: np.ndarray, cols: int, rows: int, spacing_m: float = 1.0,

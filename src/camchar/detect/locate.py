@@ -82,19 +82,27 @@ def _overlap(a, b) -> float:
 
 
 def _components(adj: np.ndarray) -> np.ndarray:
-    lab = -np.ones(len(adj), int)
-    k = 0
-    for i in range(len(adj)):
-        if lab[i] >= 0:
-            continue
-        stack, lab[i] = [i], k
-        while stack:
-            j = stack.pop()
-            new = np.flatnonzero(adj[j] & (lab < 0))
-            lab[new] = k
-            stack.extend(new.tolist())
-        k += 1
-    return lab
+    """Connected components of a symmetric boolean adjacency matrix, labelled 0, 1, ... in the
+    order of each component's lowest index.
+
+    Tree hooking with pointer jumping (Shiloach and Vishkin 1982, J. Algorithms 3, 57-67):
+    each edge between two trees hooks the higher root under the lower, then every node jumps
+    to its root; a handful of vectorised rounds instead of a search from every node."""
+    n = len(adj)
+    ei, ej = np.nonzero(adj)
+    parent = np.arange(n)
+    while True:
+        li, lj = parent[ei], parent[ej]
+        m = li > lj
+        if not m.any():
+            break
+        np.minimum.at(parent, li[m], lj[m])
+        while True:  # pointer jumping until every node points at its root
+            up = parent[parent]
+            if np.array_equal(up, parent):
+                break
+            parent = up
+    return np.unique(parent, return_inverse=True)[1].reshape(-1)
 
 
 def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8,

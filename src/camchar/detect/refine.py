@@ -73,9 +73,12 @@ _PREFILTER = np.sqrt(3.0) * _Z ** np.abs(np.arange(-10, 11))
 
 
 def _spline_coefficients(img: np.ndarray) -> np.ndarray:
-    """Cubic B-spline coefficients of ``img`` (mirror boundary), by OpenCV's separable filter."""
-    return cv2.sepFilter2D(img.astype(np.float64), cv2.CV_64F, _PREFILTER, _PREFILTER,
-                           borderType=cv2.BORDER_REFLECT_101)
+    """Cubic B-spline coefficients of ``img`` (mirror boundary), by OpenCV's separable filter.
+
+    In single precision (OpenCV's vectorised path; a relative error of 1e-7 on grey levels
+    moves a refined corner by far less than 1e-4 px)."""
+    k = _PREFILTER.astype(np.float32)
+    return cv2.sepFilter2D(img.astype(np.float32), cv2.CV_32F, k, k, borderType=cv2.BORDER_REFLECT_101)
 
 
 def _bspline_weights(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,26 +96,30 @@ def _symmetric_grid(coef: np.ndarray, c: np.ndarray, r: int):
     with its derivatives with respect to ``c``: three ``(N, 2r+1, 2r+1)`` arrays.
 
     All points ``c + d`` (and ``c - d``) share the fractional part of ``c``, so one set of
-    separable 4-tap weights per corner serves the whole window: a gather and four shifted
-    sums instead of a general interpolation per sample."""
+    separable 4-tap weights per corner serves the whole window: a gather and two batched
+    matrix products (the taps as banded ``(S, 2r+1)`` matrices, with their derivatives)
+    instead of a general interpolation per sample."""
     ic = np.floor(c).astype(int)
     f = c - ic
     k = np.arange(-r - 1, r + 3)
     rows = np.clip(ic[:, 1, None] + k, 0, coef.shape[0] - 1)
     cols = np.clip(ic[:, 0, None] + k, 0, coef.shape[1] - 1)
-    patch = coef[rows[:, :, None], cols[:, None, :]]  # (N, S, S), nearest-edge outside
+    patch = coef[rows[:, :, None], cols[:, None, :]].astype(np.float64)  # (N, S, S), nearest-edge outside
+    n = 2 * r + 1
+    m = len(c)
+    band = np.arange(n)
+    # taps along x: columns [w | dw] of a (N, S, 2n) banded matrix; along y: its transpose
     wx, dwx = _bspline_weights(f[:, 0])
     wy, dwy = _bspline_weights(f[:, 1])
-    n = 2 * r + 1
-
-    def along_x(w):
-        return sum(w[:, i, None, None] * patch[:, :, i:i + n] for i in range(4))
-
-    def along_y(g, w):
-        return sum(w[:, j, None, None] * g[:, j:j + n, :] for j in range(4))
-
-    gx, dgx = along_x(wx), along_x(dwx)
-    return along_y(gx, wy), along_y(dgx, wy), along_y(gx, dwy)
+    tx = np.zeros((m, len(k), 2 * n))
+    ty = np.zeros((m, 2 * n, len(k)))
+    for i in range(4):
+        tx[:, band + i, band] = wx[:, i, None]
+        tx[:, band + i, band + n] = dwx[:, i, None]
+        ty[:, band, band + i] = wy[:, i, None]
+        ty[:, band + n, band + i] = dwy[:, i, None]
+    out = ty @ (patch @ tx)  # (N, 2n, 2n): [[g, dg/dx], [dg/dy, -]]
+    return out[:, :n, :n], out[:, :n, n:], out[:, n:, :n]
 
 
 def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: np.ndarray | float = 4.0,
@@ -164,22 +171,25 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
     plus, minus = (r + dyh, r + dxh), (r - dyh, r - dxh)
     c = c0 - origin
     ok = np.ones(n, bool)
+    active = np.arange(n)  # corners still moving: a converged corner is not evaluated again
     for it in range(iters):
-        g, gdx, gdy = _symmetric_grid(coef, c, r)
+        ca, wa = c[active], wgt[active]
+        g, gdx, gdy = _symmetric_grid(coef, ca, r)
         res = g[:, plus[0], plus[1]] - g[:, minus[0], minus[1]]
-        J = np.stack([gdx[:, plus[0], plus[1]] - gdx[:, minus[0], minus[1]],
-                      gdy[:, plus[0], plus[1]] - gdy[:, minus[0], minus[1]]], axis=-1)
-        A = np.einsum("nm,nmi,nmj->nij", wgt, J, J)
-        b = np.einsum("nm,nmi,nm->ni", wgt, J, res)
-        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-        good = np.abs(det) > 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2))) ** 2
-        step = np.zeros((n, 2))
-        step[good, 0] = (A[good, 1, 1] * b[good, 0] - A[good, 0, 1] * b[good, 1]) / det[good]
-        step[good, 1] = (-A[good, 1, 0] * b[good, 0] + A[good, 0, 0] * b[good, 1]) / det[good]
+        jx = gdx[:, plus[0], plus[1]] - gdx[:, minus[0], minus[1]]
+        jy = gdy[:, plus[0], plus[1]] - gdy[:, minus[0], minus[1]]
+        wjx, wjy = wa * jx, wa * jy
+        a00, a01, a11 = (wjx * jx).sum(1), (wjx * jy).sum(1), (wjy * jy).sum(1)
+        b0, b1 = (wjx * res).sum(1), (wjy * res).sum(1)
+        det = a00 * a11 - a01 * a01
+        good = np.abs(det) > 1e-12 * np.maximum(1.0, np.maximum(np.abs(a00), np.maximum(np.abs(a01), np.abs(a11)))) ** 2
+        safe = np.where(good, det, 1.0)
+        step = np.where(good[:, None], np.stack([a11 * b0 - a01 * b1, -a01 * b0 + a00 * b1], axis=1) / safe[:, None], 0.0)
         step = np.clip(step, -0.5, 0.5)
-        ok &= good
-        c = c - step
-        if np.abs(step).max() < 1e-4:
+        ok[active] &= good
+        c[active] = ca - step
+        active = active[good & (np.abs(step).max(axis=1) >= 1e-4)]
+        if not len(active):
             break
     c = c + origin
     bad = ~ok | (np.linalg.norm(c - c0, axis=1) > 1.5) | ~np.all(np.isfinite(c), axis=1)
