@@ -147,7 +147,8 @@ def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float 
         pts = pts0[val0 > frac * typical]
         if len(pts) < n_corners // 2:
             break
-        d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+        diff = pts[:, None, :] - pts[None, :, :]
+        d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
         np.fill_diagonal(d, np.inf)
         k = min(4, len(pts) - 1)
         reach = 1.8 * np.partition(d, k - 1, axis=1)[:, k - 1]

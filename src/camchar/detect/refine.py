@@ -198,17 +198,21 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
 
 
 def _local_affine(board: Board, pixels: np.ndarray) -> np.ndarray:
-    """``(N, 2, 2)`` image displacement per board metre around each feature (local fit)."""
+    """``(N, 2, 2)`` image displacement per board metre around each feature (local fit).
+
+    The least-squares affine map of each feature's 3 x 3 grid neighbourhood (cut at the
+    grid's edges), for all features at once by the normal equations."""
     obj = board.object_points()[:, :2]
     g = np.arange(board.n_points).reshape(board.rows, board.cols)
-    out = np.empty((board.n_points, 2, 2))
-    for i in range(board.n_points):
-        r, c = divmod(i, board.cols)
-        nb = g[max(0, r - 1):r + 2, max(0, c - 1):c + 2].ravel()
-        X = np.column_stack([obj[nb] - obj[i], np.ones(len(nb))])
-        coef, *_ = np.linalg.lstsq(X, pixels[nb] - pixels[i], rcond=None)
-        out[i] = coef[:2].T
-    return out
+    r, c = np.divmod(np.arange(board.n_points), board.cols)
+    dr, dc = np.divmod(np.arange(9), 3)
+    rr, cc = r[:, None] + dr - 1, c[:, None] + dc - 1  # (N, 9)
+    valid = (rr >= 0) & (rr < board.rows) & (cc >= 0) & (cc < board.cols)
+    nb = g[np.clip(rr, 0, board.rows - 1), np.clip(cc, 0, board.cols - 1)]
+    X = np.concatenate([obj[nb] - obj[:, None], np.ones(nb.shape + (1,))], axis=-1) * valid[..., None]
+    Y = (pixels[nb] - pixels[:, None]) * valid[..., None]
+    coef = np.linalg.solve(np.einsum("nki,nkj->nij", X, X), np.einsum("nki,nkj->nij", X, Y))  # (N, 3, 2)
+    return coef[:, :2].transpose(0, 2, 1)
 
 
 def _dot_windows(board: Board, pixels: np.ndarray):
@@ -220,6 +224,9 @@ def _dot_windows(board: Board, pixels: np.ndarray):
 
 def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, iters: int = 3) -> np.ndarray:
     """Darkness-weighted centroids of the dots of a full grid (see module docstring).
+
+    All dots at once: each dot's window is cut from a common square patch around it (the
+    window's own pixels are those within its disc on the board, wherever the patch extends).
 
     Parameters
     ----------
@@ -243,43 +250,72 @@ def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, it
     H, W = img.shape
     pix = np.asarray(pixels, dtype=float).reshape(-1, 2)
     A, win_m, dot_m = _dot_windows(board, pix)
+    det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+    active = np.flatnonzero(np.isfinite(det) & (np.abs(det) > 0))
+    Ainv = np.zeros_like(A)
+    Ainv[active] = np.linalg.inv(A[active])
+    ext = np.abs(A).sum(axis=2) * win_m  # (N, 2) bounding half-extent in px
+    half = int(np.ceil(np.nanmax(ext[active]))) + 2 if len(active) else 0
+    k = np.arange(-half, half + 1)
+    c = pix.copy()
+    for _ in range(iters):
+        if not len(active):
+            break
+        ca, ea = c[active], ext[active]
+        lo, hi = np.floor(ca - ea).astype(int), np.ceil(ca + ea).astype(int)
+        inside = (lo[:, 0] >= 0) & (lo[:, 1] >= 0) & (hi[:, 0] < W) & (hi[:, 1] < H)
+        active, ca = active[inside], ca[inside]
+        if not len(active):
+            break
+        base = np.floor(ca).astype(int)
+        xs = base[:, 0, None] + k  # (M, S)
+        ys = base[:, 1, None] + k
+        patch = img[np.clip(ys, 0, H - 1)[:, :, None], np.clip(xs, 0, W - 1)[:, None, :]]  # (M, S, S)
+        ox = (xs - ca[:, 0, None])[:, None, :]  # offsets from the centre, x along the last axis
+        oy = (ys - ca[:, 1, None])[:, :, None]
+        ai = Ainv[active]
+        bx = ai[:, 0, 0, None, None] * ox + ai[:, 0, 1, None, None] * oy  # board metres
+        by = ai[:, 1, 0, None, None] * ox + ai[:, 1, 1, None, None] * oy
+        rb = np.sqrt(bx * bx + by * by)
+        win = rb <= win_m
+        ring = (rb > 1.35 * dot_m) & win
+        core = rb < 0.5 * dot_m
+        nring, ncore = ring.sum(axis=(1, 2)), core.sum(axis=(1, 2))
+        ok = (nring >= 4) & (ncore >= 1)
+        # background as a plane through the ring (vignetting and uneven light), by the normal
+        # equations of the least-squares fit, and darkness relative to it
+        oxb, oyb = np.broadcast_to(ox, patch.shape), np.broadcast_to(oy, patch.shape)
+        rx, ry, rp = ring * oxb, ring * oyb, ring * patch
+        sums = [(rx * oxb), (rx * oyb), rx, (ry * oyb), ry, ring, rx * patch, ry * patch, rp]
+        sxx, sxy, sx, syy, sy, s1, sxp, syp, sp = (v.sum(axis=(1, 2)) for v in sums)
+        G = np.stack([np.stack([sxx, sxy, sx], -1), np.stack([sxy, syy, sy], -1), np.stack([sx, sy, s1], -1)], 1)
+        h = np.stack([sxp, syp, sp], -1)
+        ok &= np.abs(np.linalg.det(G)) > 1e-9
+        plane = np.zeros((len(active), 3))
+        plane[ok] = np.linalg.solve(G[ok], h[ok][..., None])[..., 0]
+        bgmap = plane[:, 0, None, None] * oxb + plane[:, 1, None, None] * oyb + plane[:, 2, None, None]
+        rel = np.where(core, patch / np.where(core, bgmap, 1.0), np.inf).reshape(len(active), -1)
+        rel.sort(axis=1)
+        q = 0.1 * (np.maximum(ncore, 1) - 1)  # numpy's linear percentile of the core's values
+        i0 = np.floor(q).astype(int)
+        frac = q - i0
+        v0 = rel[np.arange(len(active)), i0]
+        v1 = rel[np.arange(len(active)), np.minimum(i0 + 1, rel.shape[1] - 1)]
+        ink_rel = np.where(frac > 0, v0 + frac * (v1 - v0), v0)
+        ok &= (1 - ink_rel > 0) & ~(plane[:, 2] - ink_rel * plane[:, 2] < 5)
+        safe_bg = np.where(win, bgmap, 1.0)
+        wgt = np.where(win, np.clip((1 - patch / safe_bg) / np.where(ok, 1 - ink_rel, 1.0)[:, None, None], 0.0, 1.0),
+                       0.0)
+        tot = wgt.sum(axis=(1, 2))
+        ok &= tot > 0
+        tot = np.where(ok, tot, 1.0)
+        cx = (wgt * np.broadcast_to(xs[:, None, :], patch.shape)).sum(axis=(1, 2)) / tot
+        cy = (wgt * np.broadcast_to(ys[:, :, None], patch.shape)).sum(axis=(1, 2)) / tot
+        c[active[ok]] = np.stack([cx, cy], axis=1)[ok]
+        active = active[ok]
     out = pix.copy()
-    for i in range(len(pix)):
-        Ai = A[i]
-        try:
-            Ainv = np.linalg.inv(Ai)
-        except np.linalg.LinAlgError:
-            continue
-        ext = np.abs(Ai).sum(axis=1) * win_m  # bounding half-extent in px
-        c = pix[i].copy()
-        for _ in range(iters):
-            c0, c1 = int(np.floor(c[0] - ext[0])), int(np.ceil(c[0] + ext[0]))
-            r0, r1 = int(np.floor(c[1] - ext[1])), int(np.ceil(c[1] + ext[1]))
-            if c0 < 0 or r0 < 0 or c1 >= W or r1 >= H:
-                break
-            yy, xx = np.mgrid[r0:r1 + 1, c0:c1 + 1]
-            off = np.stack([xx - c[0], yy - c[1]], -1) @ Ainv.T  # board metres
-            rb = np.linalg.norm(off, axis=-1)
-            patch = img[r0:r1 + 1, c0:c1 + 1]
-            ring = (rb > 1.35 * dot_m) & (rb <= win_m)
-            core = rb < 0.5 * dot_m
-            if ring.sum() < 4 or core.sum() < 1:
-                break
-            # background as a plane through the ring (vignetting and uneven light), and
-            # darkness relative to it (the gain multiplies ink and paper alike)
-            X = np.column_stack([xx[ring] - c[0], yy[ring] - c[1], np.ones(ring.sum())])
-            plane, *_ = np.linalg.lstsq(X, patch[ring], rcond=None)
-            bgmap = plane[0] * (xx - c[0]) + plane[1] * (yy - c[1]) + plane[2]
-            ink_rel = np.percentile(patch[core] / bgmap[core], 10)
-            if not (0 < 1 - ink_rel) or plane[2] - ink_rel * plane[2] < 5:
-                break
-            wgt = np.clip((1 - patch / bgmap) / (1 - ink_rel), 0.0, 1.0) * (rb <= win_m)
-            tot = wgt.sum()
-            if tot <= 0:
-                break
-            c = np.array([(wgt * xx).sum() / tot, (wgt * yy).sum() / tot])
-        if np.linalg.norm(c - pix[i]) < 0.5 * dot_m * np.linalg.norm(Ai, 2):
-            out[i] = c
+    moved = np.linalg.norm(c - pix, axis=1) < 0.5 * dot_m * np.linalg.norm(A, 2, axis=(1, 2))
+    out[moved] = c[moved]
     return out
 
 
