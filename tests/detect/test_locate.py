@@ -128,3 +128,54 @@ def test_wide_angle_classic_grid_is_the_last_resort(monkeypatch):
         if wide_ok:
             assert det.meta["detector"].endswith("(wide-angle grid)")
             assert np.median(np.linalg.norm(det.pixels - px, axis=1)) < 0.05
+
+
+def _bfs_components(adj):
+    """Connected components by breadth-first search, numbered by each one's lowest index."""
+    lab = -np.ones(len(adj), int)
+    k = 0
+    for i in range(len(adj)):
+        if lab[i] >= 0:
+            continue
+        lab[i], todo = k, [i]
+        while todo:
+            j = todo.pop()
+            for m in np.flatnonzero(adj[j] & (lab < 0)):
+                lab[m] = k
+                todo.append(m)
+        k += 1
+    return lab
+
+
+def test_components_match_a_breadth_first_search():
+    from camchar.detect.locate import _components
+
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        n = int(rng.integers(1, 120))
+        a = rng.random((n, n)) < rng.uniform(0, 0.05)
+        a = a | a.T
+        np.fill_diagonal(a, False)
+        assert np.array_equal(_components(a), _bfs_components(a))
+    n = 300  # a long chain in shuffled order: the worst case for label propagation
+    a = np.zeros((n, n), bool)
+    i = np.arange(n - 1)
+    a[i, i + 1] = a[i + 1, i] = True
+    p = rng.permutation(n)
+    a = a[p][:, p]
+    assert np.array_equal(_components(a), np.zeros(n, int))
+
+
+def test_board_region_tries_the_cheap_classic_first(monkeypatch):
+    # the histogram-threshold classic pass finds this clean board, so SB never runs on it
+    import camchar.detect.chessboard as cb
+
+    img = _views(1, seed=2)[0]
+    calls = []
+    real_sb, real_classic = cb._sb, cb._classic
+    monkeypatch.setattr(cb, "_sb", lambda *a, **k: calls.append("sb") or real_sb(*a, **k))
+    monkeypatch.setattr(cb, "_classic", lambda *a, **k: calls.append(("classic", k.get("flags"))) or
+                        real_classic(*a, **k))
+    det = cb.detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
+    assert det.status == "found" and det.meta["detector"].startswith("findChessboardCorners+")
+    assert calls == [("classic", 0)]
