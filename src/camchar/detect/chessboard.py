@@ -2,10 +2,12 @@
 
 ``detect_chessboard`` (with camchar's refinement, the default) first looks for the board's
 region (:func:`camchar.detect.locate.chessboard_regions`: saddle points linked into a
-lattice) and runs the classic ``cv2.findChessboardCorners`` (adaptive threshold, normalised
-image; then ``cv2.cornerSubPix``) and ``cv2.findChessboardCornersSB`` on the crop: 1-5 ms
-per image instead of 40-80 ms for SB on the whole frame, and small, steep boards that the
-classic detector misses in the full frame are found in the crop; a classic grid whose rows
+lattice) and runs the detectors on the crop, cheapest first (:data:`_REGION_STEPS`): the
+classic ``cv2.findChessboardCorners`` on its histogram threshold alone (then
+``cv2.cornerSubPix``), which finds a clean board at a small fraction of SB's cost and gives
+up quickly; ``cv2.findChessboardCornersSB``; and the classic detector's adaptive-threshold
+search (normalised image), which finds small, steep boards in the crop that it misses in the
+full frame but is slow to give up. A classic grid whose rows
 or columns do not step on smoothly (:func:`grid_is_regular`: misplaced border corners on
 steep views) is refused. When every region found was searched in vain the image is given up
 (the saddle points found no other board-like group), unless the classic detector saw an
@@ -159,11 +161,8 @@ def _find(gray, cols, rows, classic, quick_first=False):
     small = small[:MAX_REGIONS]
     irregular, wide = False, None
     for x0, y0, x1, y1 in small:
-        # The board's region first: the detectors are several times faster on it. Cheapest
-        # first: the classic detector on its histogram threshold alone (a few ms to find a
-        # board, a fifth of the adaptive search's cost to fail), SB, then the classic
-        # detector's adaptive search, which finds small, steep boards in the crop that it
-        # misses in the full frame.
+        # The board's region first: the detectors are faster on it. Cheapest first (see the
+        # module docstring): the expensive adaptive classic search only where SB failed.
         crop = np.ascontiguousarray(gray[y0:y1, x0:x1])
         off = np.array([x0, y0], float)
         for step in _REGION_STEPS if classic else ("sb",):
