@@ -184,7 +184,13 @@ def _find(gray, cols, rows, classic, quick_first=False):
     # exhaustive pass and the classic search (0.3 s and up to 1 s when they fail) only when
     # no region was searched, or a classic grid was refused.
     exhaustive = not small or irregular
-    for flags in ((SB_QUICK_FLAGS if exhaustive else SB_QUICK_FLAGS[:1]) if quick_first else (SB_FLAGS,)):
+    passes = SB_QUICK_FLAGS if exhaustive else SB_QUICK_FLAGS[:1]
+    if not small:
+        # A board that fills the frame (or was not located): the exhaustive pass first. On
+        # such views it finds boards that the normalised pass takes long to miss; boards in a
+        # searched region that SB missed there are the normalised pass's own.
+        passes = passes[::-1]
+    for flags in (passes if quick_first else (SB_FLAGS,)):
         px = _sb(gray, cols, rows, flags)
         if px is not None:
             return px, _HOW["sb"]
