@@ -120,11 +120,18 @@ def main() -> int:
         for im in imgs:
             detect_chessboard(im, 9, 6)
 
+    def run_cv_default():
+        for im in imgs:
+            cv2.findChessboardCornersSB(im, (9, 6))
+
     t_cv = best_time(run_cv, 1)
     t_ours = best_time(run_ours, 1)
+    t_cv0 = best_time(run_cv_default, 1)
     print(f"\n3. throughput, one process, one OpenCV thread, 20 images in memory (CPU time):")
     print(f"   cv2.findChessboardCornersSB: {1000 * t_cv / 20:.1f} ms/image; camchar detect_chessboard: "
           f"{1000 * t_ours / 20:.1f} ms/image; ratio {t_ours / t_cv:.2f}   [target <= 1.2]")
+    print(f"   cv2.findChessboardCornersSB with default flags (no ACCURACY): {1000 * t_cv0 / 20:.1f} ms/image; "
+          f"ratio {t_ours / t_cv0:.2f}   [target <= 1.0; real photo sets: benchmarks/bench_detect_real.py]")
     with tempfile.TemporaryDirectory() as d:
         files = []
         for k in range(2):
