@@ -73,9 +73,12 @@ _PREFILTER = np.sqrt(3.0) * _Z ** np.abs(np.arange(-10, 11))
 
 
 def _spline_coefficients(img: np.ndarray) -> np.ndarray:
-    """Cubic B-spline coefficients of ``img`` (mirror boundary), by OpenCV's separable filter."""
-    return cv2.sepFilter2D(img.astype(np.float64), cv2.CV_64F, _PREFILTER, _PREFILTER,
-                           borderType=cv2.BORDER_REFLECT_101)
+    """Cubic B-spline coefficients of ``img`` (mirror boundary), by OpenCV's separable filter.
+
+    In single precision (OpenCV's vectorised path; a relative error of 1e-7 on grey levels
+    moves a refined corner by far less than 1e-4 px)."""
+    k = _PREFILTER.astype(np.float32)
+    return cv2.sepFilter2D(img.astype(np.float32), cv2.CV_32F, k, k, borderType=cv2.BORDER_REFLECT_101)
 
 
 def _bspline_weights(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,26 +96,30 @@ def _symmetric_grid(coef: np.ndarray, c: np.ndarray, r: int):
     with its derivatives with respect to ``c``: three ``(N, 2r+1, 2r+1)`` arrays.
 
     All points ``c + d`` (and ``c - d``) share the fractional part of ``c``, so one set of
-    separable 4-tap weights per corner serves the whole window: a gather and four shifted
-    sums instead of a general interpolation per sample."""
+    separable 4-tap weights per corner serves the whole window: a gather and two batched
+    matrix products (the taps as banded ``(S, 2r+1)`` matrices, with their derivatives)
+    instead of a general interpolation per sample."""
     ic = np.floor(c).astype(int)
     f = c - ic
     k = np.arange(-r - 1, r + 3)
     rows = np.clip(ic[:, 1, None] + k, 0, coef.shape[0] - 1)
     cols = np.clip(ic[:, 0, None] + k, 0, coef.shape[1] - 1)
-    patch = coef[rows[:, :, None], cols[:, None, :]]  # (N, S, S), nearest-edge outside
+    patch = coef[rows[:, :, None], cols[:, None, :]].astype(np.float64)  # (N, S, S), nearest-edge outside
+    n = 2 * r + 1
+    m = len(c)
+    band = np.arange(n)
+    # taps along x: columns [w | dw] of a (N, S, 2n) banded matrix; along y: its transpose
     wx, dwx = _bspline_weights(f[:, 0])
     wy, dwy = _bspline_weights(f[:, 1])
-    n = 2 * r + 1
-
-    def along_x(w):
-        return sum(w[:, i, None, None] * patch[:, :, i:i + n] for i in range(4))
-
-    def along_y(g, w):
-        return sum(w[:, j, None, None] * g[:, j:j + n, :] for j in range(4))
-
-    gx, dgx = along_x(wx), along_x(dwx)
-    return along_y(gx, wy), along_y(dgx, wy), along_y(gx, dwy)
+    tx = np.zeros((m, len(k), 2 * n))
+    ty = np.zeros((m, 2 * n, len(k)))
+    for i in range(4):
+        tx[:, band + i, band] = wx[:, i, None]
+        tx[:, band + i, band + n] = dwx[:, i, None]
+        ty[:, band, band + i] = wy[:, i, None]
+        ty[:, band + n, band + i] = dwy[:, i, None]
+    out = ty @ (patch @ tx)  # (N, 2n, 2n): [[g, dg/dx], [dg/dy, -]]
+    return out[:, :n, :n], out[:, :n, n:], out[:, n:, :n]
 
 
 def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: np.ndarray | float = 4.0,
@@ -164,22 +171,25 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
     plus, minus = (r + dyh, r + dxh), (r - dyh, r - dxh)
     c = c0 - origin
     ok = np.ones(n, bool)
+    active = np.arange(n)  # corners still moving: a converged corner is not evaluated again
     for it in range(iters):
-        g, gdx, gdy = _symmetric_grid(coef, c, r)
+        ca, wa = c[active], wgt[active]
+        g, gdx, gdy = _symmetric_grid(coef, ca, r)
         res = g[:, plus[0], plus[1]] - g[:, minus[0], minus[1]]
-        J = np.stack([gdx[:, plus[0], plus[1]] - gdx[:, minus[0], minus[1]],
-                      gdy[:, plus[0], plus[1]] - gdy[:, minus[0], minus[1]]], axis=-1)
-        A = np.einsum("nm,nmi,nmj->nij", wgt, J, J)
-        b = np.einsum("nm,nmi,nm->ni", wgt, J, res)
-        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-        good = np.abs(det) > 1e-12 * np.maximum(1.0, np.abs(A).max(axis=(1, 2))) ** 2
-        step = np.zeros((n, 2))
-        step[good, 0] = (A[good, 1, 1] * b[good, 0] - A[good, 0, 1] * b[good, 1]) / det[good]
-        step[good, 1] = (-A[good, 1, 0] * b[good, 0] + A[good, 0, 0] * b[good, 1]) / det[good]
+        jx = gdx[:, plus[0], plus[1]] - gdx[:, minus[0], minus[1]]
+        jy = gdy[:, plus[0], plus[1]] - gdy[:, minus[0], minus[1]]
+        wjx, wjy = wa * jx, wa * jy
+        a00, a01, a11 = (wjx * jx).sum(1), (wjx * jy).sum(1), (wjy * jy).sum(1)
+        b0, b1 = (wjx * res).sum(1), (wjy * res).sum(1)
+        det = a00 * a11 - a01 * a01
+        good = np.abs(det) > 1e-12 * np.maximum(1.0, np.maximum(np.abs(a00), np.maximum(np.abs(a01), np.abs(a11)))) ** 2
+        safe = np.where(good, det, 1.0)
+        step = np.where(good[:, None], np.stack([a11 * b0 - a01 * b1, -a01 * b0 + a00 * b1], axis=1) / safe[:, None], 0.0)
         step = np.clip(step, -0.5, 0.5)
-        ok &= good
-        c = c - step
-        if np.abs(step).max() < 1e-4:
+        ok[active] &= good
+        c[active] = ca - step
+        active = active[good & (np.abs(step).max(axis=1) >= 1e-4)]
+        if not len(active):
             break
     c = c + origin
     bad = ~ok | (np.linalg.norm(c - c0, axis=1) > 1.5) | ~np.all(np.isfinite(c), axis=1)
@@ -188,17 +198,21 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
 
 
 def _local_affine(board: Board, pixels: np.ndarray) -> np.ndarray:
-    """``(N, 2, 2)`` image displacement per board metre around each feature (local fit)."""
+    """``(N, 2, 2)`` image displacement per board metre around each feature (local fit).
+
+    The least-squares affine map of each feature's 3 x 3 grid neighbourhood (cut at the
+    grid's edges), for all features at once by the normal equations."""
     obj = board.object_points()[:, :2]
     g = np.arange(board.n_points).reshape(board.rows, board.cols)
-    out = np.empty((board.n_points, 2, 2))
-    for i in range(board.n_points):
-        r, c = divmod(i, board.cols)
-        nb = g[max(0, r - 1):r + 2, max(0, c - 1):c + 2].ravel()
-        X = np.column_stack([obj[nb] - obj[i], np.ones(len(nb))])
-        coef, *_ = np.linalg.lstsq(X, pixels[nb] - pixels[i], rcond=None)
-        out[i] = coef[:2].T
-    return out
+    r, c = np.divmod(np.arange(board.n_points), board.cols)
+    dr, dc = np.divmod(np.arange(9), 3)
+    rr, cc = r[:, None] + dr - 1, c[:, None] + dc - 1  # (N, 9)
+    valid = (rr >= 0) & (rr < board.rows) & (cc >= 0) & (cc < board.cols)
+    nb = g[np.clip(rr, 0, board.rows - 1), np.clip(cc, 0, board.cols - 1)]
+    X = np.concatenate([obj[nb] - obj[:, None], np.ones(nb.shape + (1,))], axis=-1) * valid[..., None]
+    Y = (pixels[nb] - pixels[:, None]) * valid[..., None]
+    coef = np.linalg.solve(np.einsum("nki,nkj->nij", X, X), np.einsum("nki,nkj->nij", X, Y))  # (N, 3, 2)
+    return coef[:, :2].transpose(0, 2, 1)
 
 
 def _dot_windows(board: Board, pixels: np.ndarray):
@@ -210,6 +224,9 @@ def _dot_windows(board: Board, pixels: np.ndarray):
 
 def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, iters: int = 3) -> np.ndarray:
     """Darkness-weighted centroids of the dots of a full grid (see module docstring).
+
+    All dots at once: each dot's window is cut from a common square patch around it (the
+    window's own pixels are those within its disc on the board, wherever the patch extends).
 
     Parameters
     ----------
@@ -233,43 +250,72 @@ def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, it
     H, W = img.shape
     pix = np.asarray(pixels, dtype=float).reshape(-1, 2)
     A, win_m, dot_m = _dot_windows(board, pix)
+    det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+    active = np.flatnonzero(np.isfinite(det) & (np.abs(det) > 0))
+    Ainv = np.zeros_like(A)
+    Ainv[active] = np.linalg.inv(A[active])
+    ext = np.abs(A).sum(axis=2) * win_m  # (N, 2) bounding half-extent in px
+    half = int(np.ceil(np.nanmax(ext[active]))) + 2 if len(active) else 0
+    k = np.arange(-half, half + 1)
+    c = pix.copy()
+    for _ in range(iters):
+        if not len(active):
+            break
+        ca, ea = c[active], ext[active]
+        lo, hi = np.floor(ca - ea).astype(int), np.ceil(ca + ea).astype(int)
+        inside = (lo[:, 0] >= 0) & (lo[:, 1] >= 0) & (hi[:, 0] < W) & (hi[:, 1] < H)
+        active, ca = active[inside], ca[inside]
+        if not len(active):
+            break
+        base = np.floor(ca).astype(int)
+        xs = base[:, 0, None] + k  # (M, S)
+        ys = base[:, 1, None] + k
+        patch = img[np.clip(ys, 0, H - 1)[:, :, None], np.clip(xs, 0, W - 1)[:, None, :]]  # (M, S, S)
+        ox = (xs - ca[:, 0, None])[:, None, :]  # offsets from the centre, x along the last axis
+        oy = (ys - ca[:, 1, None])[:, :, None]
+        ai = Ainv[active]
+        bx = ai[:, 0, 0, None, None] * ox + ai[:, 0, 1, None, None] * oy  # board metres
+        by = ai[:, 1, 0, None, None] * ox + ai[:, 1, 1, None, None] * oy
+        rb = np.sqrt(bx * bx + by * by)
+        win = rb <= win_m
+        ring = (rb > 1.35 * dot_m) & win
+        core = rb < 0.5 * dot_m
+        nring, ncore = ring.sum(axis=(1, 2)), core.sum(axis=(1, 2))
+        ok = (nring >= 4) & (ncore >= 1)
+        # background as a plane through the ring (vignetting and uneven light), by the normal
+        # equations of the least-squares fit, and darkness relative to it
+        oxb, oyb = np.broadcast_to(ox, patch.shape), np.broadcast_to(oy, patch.shape)
+        rx, ry, rp = ring * oxb, ring * oyb, ring * patch
+        sums = [(rx * oxb), (rx * oyb), rx, (ry * oyb), ry, ring, rx * patch, ry * patch, rp]
+        sxx, sxy, sx, syy, sy, s1, sxp, syp, sp = (v.sum(axis=(1, 2)) for v in sums)
+        G = np.stack([np.stack([sxx, sxy, sx], -1), np.stack([sxy, syy, sy], -1), np.stack([sx, sy, s1], -1)], 1)
+        h = np.stack([sxp, syp, sp], -1)
+        ok &= np.abs(np.linalg.det(G)) > 1e-9
+        plane = np.zeros((len(active), 3))
+        plane[ok] = np.linalg.solve(G[ok], h[ok][..., None])[..., 0]
+        bgmap = plane[:, 0, None, None] * oxb + plane[:, 1, None, None] * oyb + plane[:, 2, None, None]
+        rel = np.where(core, patch / np.where(core, bgmap, 1.0), np.inf).reshape(len(active), -1)
+        rel.sort(axis=1)
+        q = 0.1 * (np.maximum(ncore, 1) - 1)  # numpy's linear percentile of the core's values
+        i0 = np.floor(q).astype(int)
+        frac = q - i0
+        v0 = rel[np.arange(len(active)), i0]
+        v1 = rel[np.arange(len(active)), np.minimum(i0 + 1, rel.shape[1] - 1)]
+        ink_rel = np.where(frac > 0, v0 + frac * (v1 - v0), v0)
+        ok &= (1 - ink_rel > 0) & ~(plane[:, 2] - ink_rel * plane[:, 2] < 5)
+        safe_bg = np.where(win, bgmap, 1.0)
+        wgt = np.where(win, np.clip((1 - patch / safe_bg) / np.where(ok, 1 - ink_rel, 1.0)[:, None, None], 0.0, 1.0),
+                       0.0)
+        tot = wgt.sum(axis=(1, 2))
+        ok &= tot > 0
+        tot = np.where(ok, tot, 1.0)
+        cx = (wgt * np.broadcast_to(xs[:, None, :], patch.shape)).sum(axis=(1, 2)) / tot
+        cy = (wgt * np.broadcast_to(ys[:, :, None], patch.shape)).sum(axis=(1, 2)) / tot
+        c[active[ok]] = np.stack([cx, cy], axis=1)[ok]
+        active = active[ok]
     out = pix.copy()
-    for i in range(len(pix)):
-        Ai = A[i]
-        try:
-            Ainv = np.linalg.inv(Ai)
-        except np.linalg.LinAlgError:
-            continue
-        ext = np.abs(Ai).sum(axis=1) * win_m  # bounding half-extent in px
-        c = pix[i].copy()
-        for _ in range(iters):
-            c0, c1 = int(np.floor(c[0] - ext[0])), int(np.ceil(c[0] + ext[0]))
-            r0, r1 = int(np.floor(c[1] - ext[1])), int(np.ceil(c[1] + ext[1]))
-            if c0 < 0 or r0 < 0 or c1 >= W or r1 >= H:
-                break
-            yy, xx = np.mgrid[r0:r1 + 1, c0:c1 + 1]
-            off = np.stack([xx - c[0], yy - c[1]], -1) @ Ainv.T  # board metres
-            rb = np.linalg.norm(off, axis=-1)
-            patch = img[r0:r1 + 1, c0:c1 + 1]
-            ring = (rb > 1.35 * dot_m) & (rb <= win_m)
-            core = rb < 0.5 * dot_m
-            if ring.sum() < 4 or core.sum() < 1:
-                break
-            # background as a plane through the ring (vignetting and uneven light), and
-            # darkness relative to it (the gain multiplies ink and paper alike)
-            X = np.column_stack([xx[ring] - c[0], yy[ring] - c[1], np.ones(ring.sum())])
-            plane, *_ = np.linalg.lstsq(X, patch[ring], rcond=None)
-            bgmap = plane[0] * (xx - c[0]) + plane[1] * (yy - c[1]) + plane[2]
-            ink_rel = np.percentile(patch[core] / bgmap[core], 10)
-            if not (0 < 1 - ink_rel) or plane[2] - ink_rel * plane[2] < 5:
-                break
-            wgt = np.clip((1 - patch / bgmap) / (1 - ink_rel), 0.0, 1.0) * (rb <= win_m)
-            tot = wgt.sum()
-            if tot <= 0:
-                break
-            c = np.array([(wgt * xx).sum() / tot, (wgt * yy).sum() / tot])
-        if np.linalg.norm(c - pix[i]) < 0.5 * dot_m * np.linalg.norm(Ai, 2):
-            out[i] = c
+    moved = np.linalg.norm(c - pix, axis=1) < 0.5 * dot_m * np.linalg.norm(A, 2, axis=(1, 2))
+    out[moved] = c[moved]
     return out
 
 
