@@ -6,11 +6,13 @@ input error. Commands are thin: parse, call one library function, print a short 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import json
 import sys
 import traceback
+import warnings
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, TypeVar
 
@@ -22,7 +24,7 @@ from camchar.io.atomic import json_default
 
 __all__ = [
     "EXIT_OK", "EXIT_PARTIAL", "EXIT_FATAL", "state", "console", "err_console",
-    "handle_errors", "fail", "print_json", "progress", "info",
+    "handle_errors", "fail", "print_json", "progress", "info", "quiet_numpy",
 ]
 
 EXIT_OK, EXIT_PARTIAL, EXIT_FATAL = 0, 1, 2
@@ -56,13 +58,43 @@ def fail(message: str, code: int = EXIT_FATAL) -> None:
     raise typer.Exit(code)
 
 
+#: NumPy's floating-point RuntimeWarnings (and its empty-slice statistics warnings): a command
+#: validates its inputs and reports a non-finite result itself, so these lines are noise.
+_NUMPY_WARNINGS = (r"(invalid value|divide by zero|overflow|underflow) encountered", r"Mean of empty slice",
+                   r"Degrees of freedom <= 0", r"All-NaN (slice|axis) encountered", r"invalid value encountered")
+
+
+@contextlib.contextmanager
+def quiet_numpy():
+    """Silence NumPy's floating-point warnings (only those; camchar's own warnings still show)."""
+    import numpy as np
+
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        for pattern in _NUMPY_WARNINGS:
+            warnings.filterwarnings("ignore", message=pattern, category=RuntimeWarning)
+        yield
+
+
+def _os_error_line(e: OSError) -> str:
+    from camchar.errors import format_location
+    from camchar.io.textfile import os_error_message
+
+    name = e.filename if e.filename is not None else None
+    return f"{format_location(name)}{os_error_message(e)}"
+
+
 def handle_errors(func: Callable[..., T]) -> Callable[..., T]:
-    """Turn :class:`CamcharError` (and unexpected errors) into one line and exit code 2."""
+    """Turn :class:`CamcharError` (and unexpected errors) into one line and exit code 2.
+
+    An :class:`OSError` with a file name (a folder where a file is meant, no permission) is
+    an input error too: one line naming the file.
+    """
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
-            return func(*args, **kwargs)
+            with quiet_numpy():
+                return func(*args, **kwargs)
         except (typer.Exit, typer.Abort, SystemExit):
             raise
         except CamcharError as e:
@@ -71,10 +103,14 @@ def handle_errors(func: Callable[..., T]) -> Callable[..., T]:
             fail(str(e), e.exit_code)
         except KeyboardInterrupt:
             fail("interrupted", 130)
+        except OSError as e:
+            if state.verbose:
+                traceback.print_exc()
+            fail(_os_error_line(e))
         except Exception as e:  # noqa: BLE001 - last resort: never a bare traceback
             if state.verbose:
                 traceback.print_exc()
-            fail(f"{type(e).__name__}: {e} (run with --verbose for the traceback)")
+            fail(f"internal error ({type(e).__name__}: {e}); please report it (run with --verbose for the traceback)")
 
     return wrapper
 

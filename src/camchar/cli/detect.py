@@ -20,14 +20,32 @@ from camchar.cli.common import EXIT_FATAL, EXIT_OK, EXIT_PARTIAL, err_console, h
 from camchar.errors import InputError, OutputExistsError
 
 
+#: camchar.detect.image.DEFAULT_MAX_PIXELS, repeated so that building the CLI does not load OpenCV.
+MAX_PIXELS = 100_000_000
+
+
 def _parse_size(text: str | None):
     if not text:
         return None
     try:
         w, h = (int(v) for v in text.lower().split("x"))
-        return w, h
     except ValueError:
         raise InputError(f"--image-size must look like 768x576, got {text!r}") from None
+    if w < 1 or h < 1:
+        raise InputError(f"--image-size must be positive, got {text!r}")
+    return w, h
+
+
+def check_board_options(cols, rows, spacing, dot_diameter=None, marker_size=None) -> None:
+    """Refuse board options that cannot describe a board, naming the option."""
+    from camchar.io.numbers import check_int, check_number
+
+    check_int(cols, "--cols", low=2)
+    check_int(rows, "--rows", low=2)
+    check_number(spacing, "--spacing", low=0, low_open=True, high=100)
+    for value, name in ((dot_diameter, "--dot-diameter"), (marker_size, "--marker-size")):
+        if value is not None:
+            check_number(value, name, low=0, low_open=True, high=spacing)
 
 
 @handle_errors
@@ -45,6 +63,8 @@ def detect(
     video: Optional[Path] = typer.Option(None, "--video", help="Also read frames from this video file."),
     every: int = typer.Option(25, "--every", help="With --video: use every N-th frame."),
     workers: int = typer.Option(2, "--workers", "-j", help="Parallel worker processes."),
+    max_pixels: int = typer.Option(MAX_PIXELS, "--max-pixels",
+                                   help="Largest image (width x height) decoded; bigger ones are reported unreadable."),
     image_size: Optional[str] = typer.Option(None, "--image-size", help="Expected WxH; default: the most common size."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="camchar's subpixel refinement after OpenCV's."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
@@ -54,9 +74,14 @@ def detect(
     from camchar.detect.batch import collect_video_frames, detect_images, expand_inputs, read_image
     from camchar.detect.overlay import overlay_name, write_overlay
     from camchar.detect.result import save_detections
-    from camchar.io.atomic import check_writable
+    from camchar.io.atomic import check_folder_writable, check_writable
+    from camchar.io.numbers import check_int
     from camchar.targets import Board
 
+    check_board_options(cols, rows, spacing, dot_diameter, marker_size)
+    check_int(workers, "--workers", low=1, high=256)
+    check_int(max_pixels, "--max-pixels", low=1)
+    check_int(every, "--every", low=1)
     board = Board(pattern, cols, rows, spacing, dot_diameter_m=dot_diameter, marker_size_m=marker_size,
                   dictionary=dictionary)
     if out is not None:
@@ -66,12 +91,14 @@ def detect(
             raise InputError("--overlays must be a folder", overlays)
         if any(overlays.iterdir()) and not force:
             raise OutputExistsError("overlay folder is not empty; pass --force to overwrite", overlays)
+    if overlays is not None:
+        check_folder_writable(overlays)
     inputs = list(images or [])
     if video is not None:
         inputs += collect_video_frames(video, every)
     if not inputs:
         raise InputError("no input images given (IMAGES... or --video FILE)")
-    options = {} if refine else {"refine": None}
+    options = {"max_pixels": max_pixels} if refine else {"refine": None, "max_pixels": max_pixels}
     size = _parse_size(image_size)
     inputs = expand_inputs(inputs)  # fails early on a missing file or an empty folder
 
@@ -88,7 +115,7 @@ def detect(
         for i, v in enumerate(bar(dets.views, "overlays")):
             if v.status == "unreadable":
                 continue
-            img, _ = read_image(v.image)
+            img, _ = read_image(v.image, max_pixels)
             if img is not None:
                 write_overlay(overlays / overlay_name(i, v.image), img, v, board)
     code = EXIT_OK if len(usable) == len(dets.views) else (EXIT_PARTIAL if usable else EXIT_FATAL)

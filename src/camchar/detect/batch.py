@@ -45,6 +45,8 @@ import cv2
 import numpy as np
 
 from camchar.detect.board import detect_board
+from camchar.detect.image import DEFAULT_MAX_PIXELS
+from camchar.detect.image import read_image as read_image_file
 from camchar.detect.result import Detection, DetectionSet
 from camchar.errors import InputError
 from camchar.parallel import WorkerDied, fork_pool, one_opencv_thread, run_isolated
@@ -107,8 +109,10 @@ def expand_inputs(inputs: Iterable[str | Path]) -> list[str]:
     return out
 
 
-def read_image(path: str | Path) -> tuple[np.ndarray | None, str]:
-    """Read an image (or ``video#frame=N``) as stored; return ``(image, "")`` or ``(None, reason)``."""
+def read_image(path: str | Path, max_pixels: int = DEFAULT_MAX_PIXELS) -> tuple[np.ndarray | None, str]:
+    """Read an image (or ``video#frame=N``) as stored; return ``(image, "")`` or ``(None, reason)``.
+
+    Files: :func:`camchar.detect.image.read_image` (header checked against ``max_pixels`` first)."""
     s = str(path)
     m = VIDEO_FRAME_RE.match(s)
     if m and not Path(s).exists():
@@ -121,24 +125,17 @@ def read_image(path: str | Path) -> tuple[np.ndarray | None, str]:
         finally:
             cap.release()
         return (frame, "") if ok else (None, f"frame {m['frame']} cannot be read")
-    try:
-        data = Path(s).read_bytes()
-    except OSError as e:
-        return None, f"cannot read ({e.strerror})"
-    if not data:
-        return None, "empty file (0 bytes)"
-    if data[:2] == b"\xff\xd8" and data.rfind(b"\xff\xd9") == -1:
-        return None, "truncated JPEG (no end-of-image marker)"
-    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
-    if img is None or img.size == 0:
-        return None, "not a decodable image"
-    return img, ""
+    return read_image_file(s, max_pixels)
 
 
 def detect_one(source: str, board: Board, image: np.ndarray | None = None, options: dict | None = None) -> Detection:
-    """Read (unless ``image`` is given) and detect one view; never raises for bad data."""
+    """Read (unless ``image`` is given) and detect one view; never raises for bad data.
+
+    ``options`` go to the pattern's detector, except ``max_pixels`` (see :func:`read_image`)."""
+    options = dict(options or {})
+    max_pixels = options.pop("max_pixels", DEFAULT_MAX_PIXELS)
     if image is None:
-        image, reason = read_image(source)
+        image, reason = read_image(source, max_pixels)
         if image is None:
             return Detection(source, "unreadable", reason)
     size = (int(image.shape[1]), int(image.shape[0]))

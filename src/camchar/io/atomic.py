@@ -13,36 +13,88 @@ from typing import Any
 
 import numpy as np
 
-from camchar.errors import OutputExistsError
+from camchar.errors import InputError, OutputExistsError
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "check_writable", "dumps_json",
-           "json_default"]
+__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "check_writable", "check_folder_writable",
+           "dumps_json", "json_default"]
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it where the system tells (Linux)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
 
 
 def check_writable(path: str | Path, force: bool = False) -> Path:
-    """Raise :class:`OutputExistsError` when ``path`` exists and ``force`` is false."""
+    """Check that a file can be written at ``path`` before any work is done.
+
+    Raises
+    ------
+    OutputExistsError
+        ``path`` exists and ``force`` is false.
+    InputError
+        ``path`` is a folder, a part of it is a file, or its folder cannot be written.
+    """
     path = Path(path)
+    if path.is_dir():
+        raise InputError("is a folder; give a file name", path)
     if path.exists() and not force:
         raise OutputExistsError("exists; pass --force to overwrite it", path)
+    check_folder_writable(path.parent)
     return path
 
 
+def check_folder_writable(folder: str | Path) -> Path:
+    """Check that files can be created in ``folder`` (made when missing): its nearest existing
+    ancestor must be a writable folder."""
+    folder = Path(folder)
+    p = folder
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    if p.exists() and not p.is_dir():
+        raise InputError("is a file, not a folder", p)
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InputError("cannot write into this folder (permission denied)", p)
+    return folder
+
+
 def atomic_write_bytes(path: str | Path, data: bytes, force: bool = True) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename).
+
+    The file gets the mode ``open()`` would give it (``0o666`` less the umask), not the
+    temporary file's ``0o600``. An OS error is :class:`InputError` naming ``path`` (never the
+    hidden temporary file).
+    """
+    from camchar.io.textfile import os_error_message
+
     path = check_writable(path, force)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as e:
+        raise InputError(f"cannot write: {os_error_message(e)}", path) from None
     try:
         with os.fdopen(fd, "wb") as f:
+            os.fchmod(f.fileno(), 0o666 & ~_umask())
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(e, OSError):
+            raise InputError(f"cannot write: {os_error_message(e)}", path) from None
         raise
     return path
 
