@@ -40,7 +40,7 @@ def test_transmittance_json_and_bad_range():
     d = json.loads(r.stdout)
     assert 0.9 < d["transmittance"] < 1.0 and d["slant_to_km"] == 1.2
     r = run("atmosphere", "transmittance", "--wavelength-nm", 660, "--range-m", -3, "--altitude-km", 1)
-    assert r.exit_code == 2 and "non-negative" in r.output
+    assert r.exit_code == 2 and "--range-m must be >= 0" in r.output
 
 
 def test_table_shows_relabelling_and_slips():
@@ -107,7 +107,7 @@ def test_led_range_and_bad_inputs(tmp_path):
     r = run("led", "range", "--altitude-km", 0, "--leds-file", f, "--led", "a")
     assert r.exit_code == 2 and "leds.yaml" in r.output
     r = run("led", "choose", "--altitude-km", 0, "--range-m", -5)
-    assert r.exit_code == 2 and "positive" in r.output
+    assert r.exit_code == 2 and "--range-m must be > 0" in r.output
 
 
 def test_led_choose_says_whether_one_unit_is_enough():

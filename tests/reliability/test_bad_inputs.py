@@ -259,7 +259,7 @@ def _scale_points(factor):
         out = []
         for ln in f["points"].read_text().splitlines():
             c = ln.split(",")
-            if len(c) == 7 and c[0].startswith("v"):
+            if len(c) == 7 and c[0] != "view":
                 c[2:] = [repr(float(v) * factor) for v in c[2:]]
             out.append(",".join(c))
         p = d / "scaled.csv"

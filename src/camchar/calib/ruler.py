@@ -73,6 +73,8 @@ def ifov_from_counts(square_m, pixels, distance_m):
     (1.9006, 1.9345)
     """
     s, p, d = (np.asarray(v, dtype=float) for v in (square_m, pixels, distance_m))
+    if not all(np.all(np.isfinite(v)) for v in (s, p, d)):
+        raise InputError("square size, pixel count and distance must be finite numbers")
     if np.any(s <= 0) or np.any(p <= 0) or np.any(d <= 0):
         raise InputError("square size, pixel count and distance must be positive")
     out = s / p / d

@@ -16,6 +16,20 @@ _VIS = typer.Option(None, "--visibility-km", help="Meteorological optical range 
 _JSON = typer.Option(False, "--json", help="Print JSON.")
 
 
+def _check(wavelength_nm, altitude_km, visibility_km=None, range_m=None, slant_to_km=None) -> None:
+    """Refuse non-finite or impossible option values, naming the option."""
+    from camchar.io.numbers import check_number
+
+    check_number(wavelength_nm, "--wavelength-nm", low=0, low_open=True, high=1e6)
+    check_number(altitude_km, "--altitude-km", low=-1, high=1e3)
+    if slant_to_km is not None:
+        check_number(slant_to_km, "--slant-to-km", low=-1, high=1e3)
+    if range_m is not None:
+        check_number(range_m, "--range-m", low=0, high=1e8)
+    if visibility_km is not None:
+        check_number(visibility_km, "--visibility-km", low=0, low_open=True, high=1e4)
+
+
 @sub.command("extinction")
 @handle_errors
 def extinction_cmd(
@@ -29,6 +43,7 @@ def extinction_cmd(
     """Rayleigh, aerosol, ozone and total extinction coefficients (km^-1) with their sources."""
     from camchar.atmosphere import extinction
 
+    _check(wavelength_nm, altitude_km, visibility_km)
     e = extinction(wavelength_nm, altitude_km, method=method, visibility_km=visibility_km, extrapolate=extrapolate)
     if as_json:
         print_json(e.to_dict())
@@ -57,6 +72,7 @@ def transmittance_cmd(
     """Direct transmittance along a horizontal or slant path."""
     from camchar.atmosphere import transmittance
 
+    _check(wavelength_nm, altitude_km, visibility_km, range_m, slant_to_km)
     t = transmittance(wavelength_nm, range_m, altitude_km, slant_to_km=slant_to_km, method=method,
                       visibility_km=visibility_km, extrapolate=extrapolate)
     if as_json:

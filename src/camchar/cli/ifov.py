@@ -33,18 +33,37 @@ def ifov(
     Examples: camchar ifov board.png --distance 0.15 --square 0.026;
     camchar ifov --square 0.026 --pixels-x 74 --pixels-y 78 --distance 0.15
     """
+    from camchar.errors import InputError
+    from camchar.io.numbers import check_int, check_number
+
+    positive = {"low": 0, "low_open": True}
+    check_number(distance, "--distance", **positive, high=1e4)
+    check_number(square, "--square", **positive, high=100)
+    for value, name in ((pixels_x, "--pixels-x"), (pixels_y, "--pixels-y")):
+        if value is not None:
+            check_number(value, name, **positive, high=1e6)
+    for value, name in ((cols, "--cols"), (rows, "--rows")):
+        if value is not None:
+            check_int(value, name, low=2)
+    check_number(tape_mm, "--tape-mm", low=0, high=distance * 1e3, high_open=True)
+    check_number(ruler_mm, "--ruler-mm", low=0, high=square * 1e3, high_open=True)
+    check_number(pixel_err, "--pixel-err", low=0, high=1e6)
+    for value, name in ((pixels_x, "--pixels-x"), (pixels_y, "--pixels-y")):
+        if value is not None and pixel_err >= value:
+            raise InputError(f"--pixel-err ({pixel_err:g}) must be smaller than {name} ({value:g})")
+
     import cv2
 
     from camchar.calib.ruler import measure_centre_square, ruler_ifov
-    from camchar.errors import InputError
+    from camchar.detect.image import read_image
 
     measured = None
     if image is not None:
         if pixels_x is not None or pixels_y is not None:
             raise InputError("give either IMAGE or --pixels-x/--pixels-y, not both")
-        img = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
+        img, reason = read_image(image, flags=cv2.IMREAD_GRAYSCALE)
         if img is None:
-            raise InputError("cannot read image", image)
+            raise InputError(f"cannot read image: {reason}", image)
         try:
             measured = measure_centre_square(img, cols, rows)
         except InputError as e:

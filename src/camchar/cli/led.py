@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
@@ -10,6 +11,35 @@ import typer
 from camchar.cli.common import console, handle_errors, info, print_json
 
 sub = typer.Typer(help="LED marker visibility: choose colour and power, detection range.", no_args_is_help=True)
+
+
+def _check(altitude_km, visibility_km, snr, clutter_contrast, background_cd_m2, range_m=None) -> None:
+    """Refuse option values the visibility model cannot use, naming the option."""
+    from camchar.io.numbers import check_number
+
+    check_number(altitude_km, "--altitude-km", low=-1, high=100)
+    if range_m is not None:
+        check_number(range_m, "--range-m", low=0, low_open=True, high=1e6)
+    if visibility_km is not None:
+        check_number(visibility_km, "--visibility-km", low=0, low_open=True, high=1e4)
+    check_number(snr, "--snr", low=0, low_open=True, high=1e6)
+    check_number(clutter_contrast, "--clutter-contrast", low=0, high=1e6)
+    if background_cd_m2 is not None:
+        check_number(background_cd_m2, "--background-cd-m2", low=0, high=1e10)
+
+
+@contextmanager
+def _tables_only(altitude_km):
+    """The LED commands use the atmosphere tables without extrapolation: say so with the option."""
+    from camchar.errors import InputError
+
+    try:
+        yield
+    except InputError as e:
+        if "extrapolate" not in e.message:
+            raise
+        why = e.message.split(";")[0]
+        raise InputError(f"--altitude-km {altitude_km:g}: {why} (the LED commands do not extrapolate)") from None
 
 
 def _setup(camera, camera_model, background, background_cd_m2):
@@ -61,16 +91,22 @@ def choose_cmd(
     from camchar.atmosphere.visibility import choose_led, visibility_report, write_visibility
     from camchar.errors import InputError
 
-    if range_m <= 0:
-        raise InputError(f"--range-m must be positive, got {range_m:g}")
-    cam, bg = _setup(camera, camera_model, background, background_cd_m2)
+    from camchar.io.atomic import check_folder_writable
+
+    _check(altitude_km, visibility_km, snr, clutter_contrast, background_cd_m2, range_m)
     if out is not None:
-        rep = write_visibility(out, visibility_report(altitude_km, range_m, cam, bg, visibility_km, snr,
-                                                      clutter_contrast), force=force)
-        table, rec = rep["table"], rep["recommendation"]
-    else:
-        table, rec = choose_led(altitude_km, range_m, cam, bg, visibility_km, snr_threshold=snr,
-                                clutter_contrast=clutter_contrast)
+        if out.exists() and not out.is_dir():
+            raise InputError("--out must be a folder; this is a file", out)
+        check_folder_writable(out)
+    cam, bg = _setup(camera, camera_model, background, background_cd_m2)
+    with _tables_only(altitude_km):
+        if out is not None:
+            rep = write_visibility(out, visibility_report(altitude_km, range_m, cam, bg, visibility_km, snr,
+                                                          clutter_contrast), force=force)
+            table, rec = rep["table"], rep["recommendation"]
+        else:
+            table, rec = choose_led(altitude_km, range_m, cam, bg, visibility_km, snr_threshold=snr,
+                                    clutter_contrast=clutter_contrast)
     if as_json:
         print_json({"table": table, "recommendation": rec, "camera": cam.name, "ifov_rad": cam.ifov_rad,
                     "ifov_source": cam.ifov_source, "background_cd_m2": bg.luminance_cd_m2})
@@ -113,18 +149,24 @@ def range_cmd(
     from camchar.atmosphere.visibility import human_max_range, max_detection_range
     from camchar.errors import InputError
 
+    from camchar.io.textfile import read_text
+
+    _check(altitude_km, visibility_km, snr, clutter_contrast, background_cd_m2)
     cam, bg = _setup(camera, camera_model, background, background_cd_m2)
+    if leds_file is not None:
+        read_text(leds_file, "YAML")  # a missing, binary or unreadable file: one message naming it
     leds = load_leds(leds_file)
     names = list(leds) if led == "all" else [led]
     for n in names:
         if n not in leds:
             raise InputError(f"unknown LED {n!r}; known: {', '.join(sorted(leds))}")
     rows = []
-    for n in names:
-        rng = max_detection_range(leds[n], altitude_km, cam, bg, visibility_km=visibility_km, snr_threshold=snr,
-                                  clutter_contrast=clutter_contrast)
-        eye = human_max_range(leds[n], altitude_km, bg, visibility_km)
-        rows.append({"led": n, "camera_max_range_m": rng, "eye_max_range_m": eye})
+    with _tables_only(altitude_km):
+        for n in names:
+            rng = max_detection_range(leds[n], altitude_km, cam, bg, visibility_km=visibility_km, snr_threshold=snr,
+                                      clutter_contrast=clutter_contrast)
+            eye = human_max_range(leds[n], altitude_km, bg, visibility_km)
+            rows.append({"led": n, "camera_max_range_m": rng, "eye_max_range_m": eye})
     if as_json:
         print_json({"camera": cam.name, "background_cd_m2": bg.luminance_cd_m2, "altitude_km": altitude_km, "rows": rows})
         return
