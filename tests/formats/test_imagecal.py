@@ -37,7 +37,9 @@ def test_study_example_meaning():
 
 def test_polyangle_write_read_exact(tmp_path):
     rng = np.random.default_rng(3)
-    cams = [PolyAngle((640, 480), rng.normal(size=14) * 1e-5, rng.normal(size=14) * 1e-5, origin=(320.25, 239.0))
+    deg = PolyAngle((640, 480), np.ones(14), np.ones(14)).exponents.sum(axis=1)
+    scale = 1e-3 / 320.0 ** (deg - 1)  # angles of a lens (under a radian), every digit random
+    cams = [PolyAngle((640, 480), rng.normal(size=14) * scale, rng.normal(size=14) * scale, origin=(320.25, 239.0))
             for _ in range(3)]
     p = tmp_path / "three.imagecal.txt"
     write_model(p, cams, "imagecal")

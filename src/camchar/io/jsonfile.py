@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from camchar.errors import InputError
+from camchar.io.textfile import read_text
 
 __all__ = ["read_json"]
 
@@ -27,15 +28,13 @@ def read_json(path: str | Path, schema: str | None = None, what: str = "camchar"
     >>> read_json(p, "camchar.x/1")["a"]
     1
     """
-    path = Path(path)
+    text = read_text(path, "JSON")
     try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
-    except UnicodeDecodeError:
-        raise InputError("not a text file (cannot decode as UTF-8)", path) from None
+        d = json.loads(text)
     except json.JSONDecodeError as e:
         raise InputError(f"not valid JSON ({e.msg})", path, e.lineno) from None
+    except RecursionError:
+        raise InputError("not valid JSON (nested too deeply)", path) from None
     if schema is not None and (not isinstance(d, dict) or d.get("schema") != schema):
         raise InputError(f"not a {what} file (schema {schema!r} expected)", path)
     return d

@@ -1,4 +1,5 @@
-"""Helpers shared by the format modules: lazy model lookup and OpenCV-style parameter access."""
+"""Helpers shared by the format modules: lazy model lookup, OpenCV-style parameter access, and
+the validation of every model read from a file (image size, finite parameters)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,12 @@ import numpy as np
 
 from camchar.calib.model import MODELS, CameraModel, model_from_dict
 from camchar.errors import InputError
+from camchar.io.numbers import check_int, check_number
+
+#: Largest image side accepted from a model file (pixels).
+MAX_SIDE_PX = 100_000
+#: Parameters that are focal lengths (pixels): must be positive.
+_FOCAL = ("fx", "fy")
 
 #: camchar model name -> module that registers it (imported only when needed).
 _LAZY_MODULES = {"opencv-fisheye": "camchar.calib.fisheye", "mrcal": "camchar.calib.mrcal_model"}
@@ -16,15 +23,59 @@ _LAZY_MODULES = {"opencv-fisheye": "camchar.calib.fisheye", "mrcal": "camchar.ca
 OPENCV_MODEL_NAMES = {"pinhole-brown": "plumb_bob", "opencv-rational": "rational_polynomial", "opencv-fisheye": "fisheye"}
 
 
-def make_model(d: dict) -> CameraModel:
-    """:func:`model_from_dict`, importing the module of a model that is registered lazily."""
+def check_image_size(size, path=None, line=None, what: str = "image size") -> tuple[int, int]:
+    """``(width, height)`` as two whole numbers in ``1..MAX_SIDE_PX``, else :class:`InputError`."""
+    if not isinstance(size, (list, tuple, np.ndarray)) or len(size) != 2:
+        raise InputError(f"{what} must be [width, height], got {size!r}"[:200], path, line)
+    return (check_int(size[0], f"{what} width", path, line, low=1, high=MAX_SIDE_PX),
+            check_int(size[1], f"{what} height", path, line, low=1, high=MAX_SIDE_PX))
+
+
+def check_model_dict(d, path=None) -> dict:
+    """Validate the numbers of a model's ``to_dict()`` form read from a file.
+
+    Image size: two whole numbers in ``1..MAX_SIDE_PX``; every parameter a finite number of
+    sensible magnitude (``fx``, ``fy`` positive), so a zero focal length or a ``1e300``
+    coefficient is refused here, naming the file, instead of giving NaN projections later.
+    """
+    if not isinstance(d, dict):
+        raise InputError("a camera model must be a mapping of 'model', 'image_size' and 'params'", path)
+    for k in ("model", "image_size"):
+        if k not in d:
+            raise InputError(f"the camera model lacks {k!r}", path)
+    if not isinstance(d["model"], str):
+        raise InputError(f"'model' must be a lens model name, got {d['model']!r}"[:200], path)
+    d = dict(d, image_size=list(check_image_size(d["image_size"], path)))
+    p = d.get("params", {})
+    items = p.items() if isinstance(p, dict) else enumerate(p) if isinstance(p, (list, tuple)) else None
+    if items is None:
+        raise InputError("'params' must be a mapping of name -> number (or a list of numbers)", path)
+    for k, v in items:
+        name = str(k) if isinstance(p, dict) else f"parameter {k}"
+        if name in _FOCAL:
+            check_number(v, name, path, low=0, low_open=True, limit=1e9)
+        else:
+            check_number(v, name, path, limit=1e12)
+    return d
+
+
+def make_model(d: dict, path=None) -> CameraModel:
+    """:func:`model_from_dict` after :func:`check_model_dict`, importing the module of a model
+    that is registered lazily; every failure is :class:`InputError` naming ``path``."""
+    d = check_model_dict(d, path)
     name = d.get("model")
     if name not in MODELS and name in _LAZY_MODULES:
         try:
             importlib.import_module(_LAZY_MODULES[name])
         except ModuleNotFoundError:
-            raise InputError(f"lens model {name!r} needs {_LAZY_MODULES[name]}, which is not available") from None
-    return model_from_dict(d)
+            raise InputError(f"lens model {name!r} needs {_LAZY_MODULES[name]}, which is not available", path) from None
+    try:
+        return model_from_dict(d)
+    except InputError as e:
+        raise InputError(e.message, path or e.path, e.line) from None
+    except (KeyError, TypeError, ValueError, IndexError) as e:
+        what = f"lacks {e.args[0]!r}" if isinstance(e, KeyError) else "has malformed parameters"
+        raise InputError(f"the {name} camera model {what}", path) from None
 
 
 def intrinsics_dist(model: CameraModel) -> tuple[str, np.ndarray, np.ndarray] | None:
@@ -68,6 +119,8 @@ def model_from_intrinsics(name: str, image_size, K: np.ndarray, dist: np.ndarray
     """Build a camchar model from OpenCV ``K`` and distortion coefficients."""
     K = np.asarray(K, dtype=float).reshape(3, 3)
     dist = np.asarray(dist, dtype=float).ravel()
+    if not (np.all(np.isfinite(K)) and np.all(np.isfinite(dist))):
+        raise InputError("camera matrix and distortion coefficients must be finite numbers", path)
     if abs(K[0, 1]) > 1e-12:
         raise InputError(f"camera matrix has skew {K[0, 1]}; camchar models have none", path)
     want = {"pinhole-brown": 5, "opencv-rational": 8, "opencv-fisheye": 4}[name]
@@ -82,7 +135,7 @@ def model_from_intrinsics(name: str, image_size, K: np.ndarray, dist: np.ndarray
              "opencv-fisheye": ("k1", "k2", "k3", "k4")}[name]
     params = {"fx": K[0, 0], "fy": K[1, 1], "cx": K[0, 2], "cy": K[1, 2]}
     params.update({n: float(v) for n, v in zip(names, dist)})
-    d = {"model": name, "image_size": [int(image_size[0]), int(image_size[1])], "params": params}
+    d = {"model": name, "image_size": list(image_size), "params": params}
     if meta:
         d["meta"] = meta
-    return make_model(d)
+    return make_model(d, path)

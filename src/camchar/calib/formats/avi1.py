@@ -34,11 +34,16 @@ import numpy as np
 
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_text, check_writable
+from camchar.io.numbers import parse_number
+from camchar.io.textfile import read_text
 
 __all__ = ["Avi1File", "parse_avi1", "read_avi1", "format_avi1", "write_avi1", "COMMENT_LINES", "MAX_LABEL"]
 
 COMMENT_LINES = 9
 MAX_LABEL = 19
+#: Largest |x|, |y|, |z| (m) and |col|, |row| (px) accepted: a marker 10000 km away or a pixel
+#: a million columns out is a typing slip.
+_LIMITS = {False: 1e7, True: 1e6}
 
 
 @dataclass
@@ -105,7 +110,7 @@ def parse_avi1(text: str, path=None) -> Avi1File:
     try:
         n = int(s)
     except ValueError:
-        raise InputError(f"expected the number of points after {COMMENT_LINES} comment lines, got {s!r}", path, n_line) from None
+        raise InputError(f"expected the number of points after {COMMENT_LINES} comment lines, got {s[:40]!r}", path, n_line) from None
     if n < 1:
         raise InputError(f"number of points must be positive, got {n}", path, n_line)
     body = [(COMMENT_LINES + 2 + k, ln) for k, ln in enumerate(lines[COMMENT_LINES + 1 :])]
@@ -124,13 +129,7 @@ def parse_avi1(text: str, path=None) -> Avi1File:
         if f[0] in labels:
             raise InputError(f"label {f[0]!r} appears twice", path, ln_no)
         for j, (name, t) in enumerate(zip(("x", "y", "z", "col", "row"), f[1:])):
-            try:
-                v = float(t)
-            except ValueError:
-                raise InputError(f"{name} of point {f[0]!r} is not a number: {t!r}", path, ln_no) from None
-            if not np.isfinite(v):
-                raise InputError(f"{name} of point {f[0]!r} is not finite: {t!r}", path, ln_no)
-            vals[i, j] = v
+            vals[i, j] = parse_number(t, f"{name} of point {f[0]!r}", path, ln_no, limit=_LIMITS[j >= 3])
             tokens[(i, j)] = t
         labels.append(f[0])
     return Avi1File(labels, vals[:, :3].copy(), vals[:, 3:].copy(), comments, tokens, None if path is None else str(path))
@@ -138,12 +137,7 @@ def parse_avi1(text: str, path=None) -> Avi1File:
 
 def read_avi1(path) -> Avi1File:
     """Read an AVI1 file (see :func:`parse_avi1`)."""
-    p = path if hasattr(path, "read_text") else Path(path)
-    try:
-        text = p.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read AVI1 file: {e}", path) from None
-    return parse_avi1(text, path)
+    return parse_avi1(read_text(path, "AVI1"), path)
 
 
 def _fmt(v: float, integral_plain: bool) -> str:

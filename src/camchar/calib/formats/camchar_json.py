@@ -17,13 +17,13 @@ or ``{"models": [model_dict, ...]}``) is read too: pick one with ``name``.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from camchar.calib.formats._common import make_model
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_json, check_writable
+from camchar.io.jsonfile import read_json
 
 __all__ = ["SCHEMA", "write_model_json", "read_model_json"]
 
@@ -40,15 +40,15 @@ def write_model_json(path, model: CameraModel, force: bool = False) -> Path:
 
 def read_model_json(path, name: str | None = None) -> CameraModel:
     """Read a camchar model JSON file (or one model of a ``calibration.json``)."""
-    try:
-        d = json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read JSON model file: {e}", path) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON: {e.msg}", path, e.lineno) from None
+    d = read_json(path)
     if isinstance(d, dict) and "model" not in d and "models" in d:
         models = d["models"]
-        items = list(models.items()) if isinstance(models, dict) else [(m.get("model"), m) for m in models]
+        if isinstance(models, dict):
+            items = list(models.items())
+        elif isinstance(models, list) and all(isinstance(m, dict) for m in models):
+            items = [(m.get("model"), m) for m in models]
+        else:
+            raise InputError("'models' must be a mapping of name -> model (or a list of models)", path)
         if not items:
             raise InputError("no models in this file", path)
         if name is None:
@@ -63,7 +63,4 @@ def read_model_json(path, name: str | None = None) -> CameraModel:
     if not isinstance(d, dict):
         raise InputError("a camera model JSON file must hold an object", path)
     d = {k: v for k, v in d.items() if k != "schema"}
-    try:
-        return make_model(d)
-    except InputError as e:
-        raise InputError(e.message, path) from None
+    return make_model(d, path)

@@ -49,7 +49,10 @@ import numpy as np
 from camchar.calib.model import CameraModel
 from camchar.calib.polyangle import PolyAngle, angles_from_rays, monomial_exponents, n_monomials
 from camchar.errors import InputError
+from camchar.calib.formats._common import check_image_size
 from camchar.io.atomic import atomic_write_text, check_writable
+from camchar.io.numbers import parse_number
+from camchar.io.textfile import read_text
 
 __all__ = [
     "ImagecalFile", "read_imagecal", "parse_imagecal", "format_imagecal", "write_imagecal",
@@ -94,14 +97,24 @@ class ImagecalFile:
 
 
 # --- reading ------------------------------------------------------------------------------
-def _number(tok: str, path, lineno: int, what: str) -> float:
-    try:
-        v = float(tok)
-    except ValueError:
-        raise InputError(f"{what}: {tok!r} is not a number", path, lineno) from None
-    if not np.isfinite(v):
-        raise InputError(f"{what}: {tok!r} is not a finite number", path, lineno)
-    return v
+#: Largest |angle| (rad) a camera's polynomial may give inside its image: beyond a full turn
+#: the coefficients are a typing slip, not a lens (a 190 degree lens reaches 1.66 rad).
+MAX_ANGLE_RAD = 2 * np.pi
+
+
+def _number(tok: str, path, lineno: int, what: str, limit: float = 1e3) -> float:
+    return parse_number(tok, what, path, lineno, limit=limit)
+
+
+def _check_angles(cam: PolyAngle, path, line) -> None:
+    """Refuse a camera whose polynomial gives non-finite or impossible angles inside the image."""
+    w, h = cam.image_size
+    cols, rows = np.meshgrid(np.linspace(-0.5, w - 0.5, 9), np.linspace(-0.5, h - 0.5, 9))
+    ang = cam.angles(np.column_stack([cols.ravel(), rows.ravel()]))
+    worst = float(np.max(np.abs(ang))) if np.all(np.isfinite(ang)) else np.inf
+    if worst > MAX_ANGLE_RAD:
+        raise InputError(f"the coefficients give angles up to {worst:.3g} rad inside the {w} x {h} image "
+                         f"(more than {MAX_ANGLE_RAD:.3g}); a coefficient is wrong", path, line)
 
 
 def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row_sign: int = -1) -> ImagecalFile:
@@ -150,6 +163,8 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
         ncam, ncoef = int(f[0]), int(f[1])
     except ValueError:
         raise InputError(f"summary line: counts must be integers, got {f[0]!r} {f[1]!r}", path, n0) from None
+    if ncam > 64 or ncoef > 1000:
+        raise InputError(f"summary line: {ncam} cameras and {ncoef} coefficients is not an imagecal file", path, n0)
     if ncam < 1 or ncoef < 1:
         raise InputError(f"summary line: need at least 1 camera and 1 coefficient, got {ncam} and {ncoef}", path, n0)
     if len(data) < 2:
@@ -158,7 +173,7 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
     of = oline.split()
     if len(of) != 2 * ncam:
         raise InputError(f"origin line needs {2 * ncam} values (origin_col origin_row for {ncam} camera(s)), found {len(of)}", path, n1)
-    origins = [_number(t, path, n1, "origin") for t in of]
+    origins = [_number(t, path, n1, "origin", limit=1e5) for t in of]
     for k, t in enumerate(of):
         tokens[(1, k)] = t
     coef_lines = data[2:]
@@ -186,6 +201,7 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
         image_size = (int(round(2 * origins[0] + 1)), int(round(2 * origins[1] + 1)))
         if image_size[0] <= 0 or image_size[1] <= 0:
             raise InputError(f"cannot infer the image size from origin {origins[:2]}; give image_size", path, n1)
+    image_size = check_image_size(image_size, path, n1)
     cams = []
     for k in range(ncam):
         try:
@@ -193,16 +209,13 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
                                   col_sign=col_sign, row_sign=row_sign, meta={"source": str(path) if path else None, "camera": k}))
         except InputError as e:
             raise InputError(e.message, path, n1) from None
+        _check_angles(cams[-1], path, coef_lines[0][0])
     return ImagecalFile(cams, header, f[2:], tokens, [{} for _ in cams])
 
 
 def read_imagecal(path, image_size=None, col_sign: int = 1, row_sign: int = -1) -> ImagecalFile:
     """Read an imagecal file (see :func:`parse_imagecal`); errors name the file and line."""
-    p = Path(str(path)) if not hasattr(path, "read_text") else path
-    try:
-        text = p.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read imagecal file: {e}", path) from None
+    text = read_text(path, "imagecal")
     return parse_imagecal(text, path, image_size=image_size, col_sign=col_sign, row_sign=row_sign)
 
 

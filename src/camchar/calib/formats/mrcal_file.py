@@ -36,6 +36,7 @@ from camchar.calib.formats._common import intrinsics_dist, make_model
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_text, check_writable
+from camchar.io.textfile import read_text
 
 __all__ = ["format_cameramodel", "write_cameramodel", "read_cameramodel", "mrcal_intrinsics"]
 
@@ -81,17 +82,21 @@ def read_cameramodel(path) -> CameraModel:
 
     if not Path(path).is_file():
         raise InputError("no such file", path)
+    text = read_text(path, ".cameramodel")
     try:
-        cm = mrcal.cameramodel(str(path))
-    except Exception as e:  # mrcal raises plain Exceptions for bad files
-        raise InputError(f"not a mrcal .cameramodel: {e}", path) from None
-    lm, intr = cm.intrinsics()
-    size = [int(v) for v in cm.imagersize()]
+        cm = mrcal.cameramodel(io.StringIO(text))
+        lm, intr = cm.intrinsics()
+        size = [v for v in cm.imagersize()]
+    except Exception:  # noqa: BLE001 - mrcal raises plain Exceptions (and others) for bad files
+        raise InputError("not a readable mrcal .cameramodel (malformed, truncated or an unknown lens model)",
+                         path) from None
+    if not np.all(np.isfinite(np.asarray(intr, dtype=float))):
+        raise InputError("the intrinsics must be finite numbers", path)
     meta = {"source": str(path)}
     if lm in _FROM_MRCAL:
         name = _FROM_MRCAL[lm]
         names = ("k1", "k2", "p1", "p2", "k3") + (("k4", "k5", "k6") if name == "opencv-rational" else ())
         params = dict(zip(("fx", "fy", "cx", "cy") + names, (float(v) for v in intr)))
-        return make_model({"model": name, "image_size": size, "params": params, "meta": meta})
+        return make_model({"model": name, "image_size": size, "params": params, "meta": meta}, path)
     return make_model({"model": "mrcal", "lensmodel": lm, "image_size": size,
-                       "params": [float(v) for v in intr], "meta": meta})
+                       "params": [float(v) for v in intr], "meta": meta}, path)

@@ -29,10 +29,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from camchar.calib.formats._common import OPENCV_MODEL_NAMES, intrinsics_dist, model_from_intrinsics
+from camchar.calib.formats._common import OPENCV_MODEL_NAMES, check_image_size, intrinsics_dist, model_from_intrinsics
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_text, check_writable
+from camchar.io.textfile import read_text
 
 __all__ = ["format_opencv_yaml", "write_opencv_yaml", "read_opencv_yaml", "can_write_opencv"]
 
@@ -66,29 +67,60 @@ def write_opencv_yaml(path, model: CameraModel, force: bool = False) -> Path:
     return atomic_write_text(path, format_opencv_yaml(model), force=force)
 
 
-def read_opencv_yaml(path) -> CameraModel:
-    """Read OpenCV calibration YAML (camchar's or any with the standard keys)."""
-    if not Path(path).is_file():
-        raise InputError("no such file", path)
+def _read_nodes(path) -> tuple:
+    """``(K, D, width, height, distortion_model)`` as OpenCV reads them; InputError naming the file
+    for text OpenCV cannot parse (truncated or malformed matrices raise inside ``cv2.FileStorage``)."""
+    text = read_text(path, "OpenCV YAML")
+    if not text.strip():
+        raise InputError("empty file; not an OpenCV YAML file", path)
     try:
-        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    except cv2.error as e:
-        raise InputError(f"not an OpenCV YAML file: {str(e).strip().splitlines()[-1]}", path) from None
+        fs = cv2.FileStorage(text, cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_MEMORY)
+    except (cv2.error, SystemError) as e:
+        raise InputError(f"not a readable OpenCV YAML file ({_cv_reason(e)})", path) from None
     try:
         K = fs.getNode("camera_matrix").mat()
         D = fs.getNode("distortion_coefficients").mat()
         w = fs.getNode("image_width").real()
         h = fs.getNode("image_height").real()
         dm = fs.getNode("distortion_model")
-        dm = dm.string() if not dm.empty() else ""
+        dm = dm.string() if dm.isString() else "" if dm.empty() else None
+    except (cv2.error, SystemError) as e:
+        raise InputError(f"not a readable OpenCV YAML file ({_cv_reason(e)})", path) from None
     finally:
         fs.release()
+    if dm is None:
+        raise InputError("distortion_model must be a name (plumb_bob, rational_polynomial or fisheye)", path)
+    return K, D, w, h, dm
+
+
+def _cv_reason(e: Exception) -> str:
+    """The useful part of an OpenCV error: the failed check, without file names and line numbers."""
+    text = str(e.__cause__ or e).strip().splitlines()[-1] if str(e.__cause__ or e).strip() else ""
+    if "Assertion failed" in text:
+        text = text.split("Assertion failed)")[-1].split(" in function")[0].strip()
+        return f"malformed matrix or value: {text}"[:160]
+    return "malformed or truncated YAML"
+
+
+def read_opencv_yaml(path) -> CameraModel:
+    """Read OpenCV calibration YAML (camchar's or any with the standard keys).
+
+    Raises
+    ------
+    InputError
+        Naming the file: unreadable, binary or malformed text, missing or non-finite entries,
+        a zero or negative focal length, an image size that is not positive.
+    """
+    if not Path(path).is_file():
+        raise InputError("no such file", path)
+    K, D, w, h, dm = _read_nodes(path)
     if K is None or K.shape != (3, 3):
         raise InputError("missing or malformed camera_matrix (need a 3x3 opencv-matrix)", path)
     if D is None:
         raise InputError("missing distortion_coefficients", path)
-    if not (w > 0 and h > 0):
-        raise InputError("missing image_width / image_height", path)
+    if not (np.isfinite(w) and np.isfinite(h) and w > 0 and h > 0):
+        raise InputError("missing image_width / image_height (need positive whole numbers)", path)
+    size = check_image_size((w, h), path)
     D = D.ravel()
     if dm in _FROM_OPENCV:
         name = _FROM_OPENCV[dm]
@@ -96,4 +128,4 @@ def read_opencv_yaml(path) -> CameraModel:
         raise InputError(f"unknown distortion_model {dm!r}; known: {', '.join(_FROM_OPENCV)}", path)
     else:
         name = "opencv-rational" if D.size > 5 else "pinhole-brown"
-    return model_from_intrinsics(name, (int(w), int(h)), K, D, meta={"source": str(path)}, path=path)
+    return model_from_intrinsics(name, size, K, D, meta={"source": str(path)}, path=path)

@@ -28,10 +28,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from camchar.calib.formats._common import intrinsics_dist, model_from_intrinsics
+from camchar.calib.formats._common import check_image_size, intrinsics_dist, model_from_intrinsics
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_text, check_writable
+from camchar.io.numbers import check_int, check_number
+from camchar.io.textfile import read_text
 
 __all__ = ["format_ros_yaml", "write_ros_yaml", "read_ros_yaml", "ROS_MODEL_NAMES"]
 
@@ -74,12 +76,15 @@ def _read_mat(doc, key, path, shape=None):
     m = doc.get(key)
     if not isinstance(m, dict) or "data" not in m:
         raise InputError(f"missing or malformed {key} (need rows, cols, data)", path)
-    try:
-        a = np.asarray(m["data"], dtype=float)
-        r, c = int(m.get("rows", 1)), int(m.get("cols", a.size))
-        a = a.reshape(r, c)
-    except (TypeError, ValueError):
-        raise InputError(f"{key}: data do not match rows x cols", path) from None
+    data = m["data"]
+    if not isinstance(data, list):
+        raise InputError(f"{key}: data must be a list of numbers", path)
+    a = np.array([check_number(v, f"{key} value {k + 1}", path, limit=1e12) for k, v in enumerate(data)])
+    r = check_int(m.get("rows", 1), f"{key} rows", path, low=1, high=100)
+    c = check_int(m.get("cols", a.size), f"{key} cols", path, low=1, high=100)
+    if r * c != a.size:
+        raise InputError(f"{key}: {a.size} data values do not fill {r} rows x {c} cols", path)
+    a = a.reshape(r, c)
     if shape is not None and a.shape != shape:
         raise InputError(f"{key} must be {shape[0]}x{shape[1]}, got {a.shape[0]}x{a.shape[1]}", path)
     return a
@@ -87,19 +92,24 @@ def _read_mat(doc, key, path, shape=None):
 
 def read_ros_yaml(path) -> CameraModel:
     """Read a ROS camera_info YAML file."""
+    text = read_text(path, "YAML")
     try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise InputError(f"cannot read ROS camera_info YAML: {e}", path) from None
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        raise InputError(f"not valid YAML ({getattr(e, 'problem', None) or 'malformed'})", path,
+                         None if mark is None else mark.line + 1) from None
     if not isinstance(doc, dict):
         raise InputError("not a ROS camera_info YAML mapping", path)
     for k in ("image_width", "image_height", "distortion_model"):
         if k not in doc:
             raise InputError(f"missing {k}", path)
     dm = doc["distortion_model"]
-    if dm not in _FROM_ROS:
+    if not isinstance(dm, str) or dm not in _FROM_ROS:
         raise InputError(f"unknown distortion_model {dm!r}; known: {', '.join(_FROM_ROS)}", path)
     K = _read_mat(doc, "camera_matrix", path, (3, 3))
     D = _read_mat(doc, "distortion_coefficients", path).ravel()
     meta = {"source": str(path), "camera_name": doc.get("camera_name")}
-    return model_from_intrinsics(_FROM_ROS[dm], (doc["image_width"], doc["image_height"]), K, D, meta=meta, path=path)
+    size = check_image_size((doc["image_width"], doc["image_height"]), path, what="image_width/image_height:")
+    meta["camera_name"] = None if meta["camera_name"] is None else str(meta["camera_name"])
+    return model_from_intrinsics(_FROM_ROS[dm], size, K, D, meta=meta, path=path)
