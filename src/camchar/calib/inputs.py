@@ -23,7 +23,6 @@ pts.csv:3: col is not a finite number ('nan')
 
 from __future__ import annotations
 
-import csv
 import re
 from pathlib import Path
 
@@ -37,6 +36,10 @@ __all__ = ["read_control_points", "from_detections", "CSV_COLUMNS", "screen_view
 CSV_COLUMNS = ("view", "point", "x_m", "y_m", "z_m", "col", "row")
 
 
+#: Largest |x|, |y|, |z| of a control point (m): a target 1000 km across is a unit slip.
+MAX_COORD_M = 1e6
+
+
 def read_control_points(path, image_size=None) -> CalibData:
     """Read a control-point CSV file (see the module docstring).
 
@@ -45,62 +48,55 @@ def read_control_points(path, image_size=None) -> CalibData:
     path : str or Path
     image_size : (int, int), optional
         Needed when the file has no ``# image_size: W H`` comment.
+
+    Raises
+    ------
+    InputError
+        Naming the file and line: unreadable or binary file, a missing column, a value that is
+        not a finite number, a coordinate beyond ``MAX_COORD_M``, a pixel outside the image.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
-    lines = text.splitlines()
-    body = []
-    for i, line in enumerate(lines, 1):
-        s = line.strip()
-        if not s:
-            continue
-        if s.startswith("#"):
-            m = re.match(r"#\s*image_size\s*[:=]\s*(\d+)[\s,x]+(\d+)", s)
-            if m and image_size is None:
-                image_size = (int(m.group(1)), int(m.group(2)))
-            continue
-        body.append((i, line))
-    if not body:
-        raise InputError("no data lines", path)
-    hdr_line, hdr = body[0]
-    cols = [c.strip() for c in next(csv.reader([hdr]))]
-    missing = [c for c in CSV_COLUMNS if c not in cols]
-    if missing:
-        raise InputError(f"header lacks column(s) {', '.join(missing)}; expected {','.join(CSV_COLUMNS)}",
-                         path, hdr_line)
-    idx = {c: cols.index(c) for c in CSV_COLUMNS}
-    views, pids, obj, px = [], [], [], []
-    for lineno, line in body[1:]:
-        row = [c.strip() for c in next(csv.reader([line]))]
-        if len(row) < len(cols):
-            raise InputError(f"{len(row)} fields, the header has {len(cols)}", path, lineno)
-        vals = {}
-        for c in CSV_COLUMNS[1:]:
-            s = row[idx[c]]
-            try:
-                v = float(s)
-            except ValueError:
-                raise InputError(f"{c} is not a number ({s!r})", path, lineno) from None
-            if not np.isfinite(v):
-                raise InputError(f"{c} is not a finite number ({s!r})", path, lineno)
-            vals[c] = v
-        if vals["point"] != int(vals["point"]):
-            raise InputError(f"point must be an integer id ({row[idx['point']]!r})", path, lineno)
-        views.append(row[idx["view"]])
-        pids.append(int(vals["point"]))
-        obj.append([vals["x_m"], vals["y_m"], vals["z_m"]])
-        px.append([vals["col"], vals["row"]])
+    from camchar.io.csvfile import parse_csv
+    from camchar.io.numbers import check_image_size, parse_number
+    from camchar.io.textfile import read_text
+
+    text = read_text(path, "CSV")
+    table = parse_csv(text, path, required=CSV_COLUMNS, allow_short=False)
+    for c in table.comments:
+        m = re.match(r"#\s*image_size\s*[:=]\s*(\S+)[\s,x]+(\S+)", c)
+        if m and image_size is None:
+            line = next(i for i, ln in enumerate(text.splitlines(), 1) if ln.strip() == c)
+            image_size = (m.group(1), m.group(2))
+            image_size = check_image_size([_whole(v, path, line) for v in image_size], path, line)
     if image_size is None:
         raise InputError("the image size is unknown: add a '# image_size: W H' line or pass --image-size", path)
+    w, h = check_image_size(image_size, path)
+    views, pids, obj, px = [], [], [], []
+    for lineno, row in table.rows:
+        if not row["view"]:
+            raise InputError("empty view name", path, lineno)
+        vals = {c: parse_number(row[c], c, path, lineno, limit=MAX_COORD_M) for c in ("x_m", "y_m", "z_m")}
+        vals["col"] = parse_number(row["col"], "col", path, lineno, low=-0.5, high=w - 0.5)
+        vals["row"] = parse_number(row["row"], "row", path, lineno, low=-0.5, high=h - 0.5)
+        point = parse_number(row["point"], "point", path, lineno, low=0, limit=2.0 ** 31)
+        if point != int(point):
+            raise InputError(f"point must be an integer id ({row['point']!r})", path, lineno)
+        views.append(row["view"])
+        pids.append(int(point))
+        obj.append([vals["x_m"], vals["y_m"], vals["z_m"]])
+        px.append([vals["col"], vals["row"]])
     names = list(dict.fromkeys(views))
-    vidx = np.array([names.index(v) for v in views])
+    index = {v: k for k, v in enumerate(names)}
+    vidx = np.array([index[v] for v in views])
     obj = np.array(obj, float)
     planar = bool(np.all(np.abs(obj[:, 2]) < 1e-12))
-    return CalibData(tuple(int(s) for s in image_size), vidx, np.array(pids), obj, np.array(px, float), names,
+    return CalibData((w, h), vidx, np.array(pids), obj, np.array(px, float), names,
                      planar, {"source": str(path)})
+
+
+def _whole(text: str, path, line) -> int:
+    from camchar.io.numbers import parse_int
+
+    return parse_int(text, "image_size", path, line, low=1, high=100_000)
 
 
 def from_detections(dets, source: str = "") -> tuple[CalibData, list[dict]]:

@@ -65,6 +65,16 @@ def colour_main(
         info(f"  {f.kind}: {where}{f.camera} {f.image} {f.led} {f.channel}: {f.message}", )
 
 
+def _check_out_folder(out: Path) -> None:
+    """``--out`` must be a folder this process can write into (made when missing)."""
+    from camchar.errors import InputError
+    from camchar.io.atomic import check_folder_writable
+
+    if out.exists() and not out.is_dir():
+        raise InputError("--out must be a folder; this is a file", out)
+    check_folder_writable(out)
+
+
 @colour_app.command("analyse")
 @handle_errors
 def analyse_cmd(
@@ -79,8 +89,18 @@ def analyse_cmd(
 ) -> None:
     """Measure every region and write OUTDIR/colour.json (schema camchar.colour/1), tables and plots."""
     from camchar.colour.analyse import analyse
+    from camchar.colour.manifest import read_manifest
 
+    _check_out_folder(out)
+    manifest = source if source.is_file() else source / "manifest.csv"
+    if manifest.is_file() and not (auto and source.is_dir()):
+        read_manifest(manifest)  # a bad manifest is reported before the output folder is made
     fmts = tuple(f.strip() for f in formats.split(",") if f.strip())
+    bad = [f for f in fmts if f not in ("png", "pdf", "svg")]
+    if bad:
+        from camchar.errors import InputError
+
+        raise InputError(f"--formats: unknown plot format(s) {', '.join(bad)}; choose from png, pdf, svg")
     doc = analyse(source, out, force=force, auto=auto, plots=not no_plots, plot_formats=fmts, progress=progress)
     if json_out:
         print_json(doc)
@@ -117,6 +137,9 @@ def find_cmd(
     from camchar.colour.manifest import write_manifest
     from camchar.io.atomic import check_writable
 
+    from camchar.io.numbers import check_int
+
+    check_int(min_area, "--min-area", low=1)
     check_writable(manifest_out, force)
     regions, rejected = auto_regions(list(images), camera=camera, min_area_px=min_area)
     # Paths relative to the manifest's folder, as the manifest format requires.
@@ -190,6 +213,7 @@ def synth_cmd(
     """Render synthetic Experiment-2 images (two red LEDs at 0.15-2.3 m, room light and dark, a red folder)."""
     from camchar.synth.led_scene import write_experiment2
 
+    _check_out_folder(out)
     truth = write_experiment2(out, camera=camera, seed=seed, force=force)
     info(f"{len(truth['images'])} images of camera preset {camera!r} -> {out} (manifest.csv, truth.json)")
 

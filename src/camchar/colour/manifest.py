@@ -27,6 +27,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from camchar.errors import InputError
+from camchar.io.csvfile import parse_csv
+from camchar.io.numbers import MAX_SIDE_PX, parse_number
+from camchar.io.textfile import read_text
 
 __all__ = ["Region", "MANIFEST_COLUMNS", "parse_manifest", "read_manifest", "write_manifest", "manifest_csv"]
 
@@ -65,20 +68,17 @@ def _region(d: dict, source, line) -> Region:
     missing = [k for k in _REQUIRED if k not in d or d[k] is None and k != "distance_m"]
     if missing:
         raise InputError(f"manifest entry lacks {', '.join(missing)}", source, line)
-    try:
-        x, y, w, h = (int(round(float(d[k]))) for k in ("x", "y", "w", "h"))
-    except (TypeError, ValueError):
-        raise InputError("x, y, w, h must be numbers", source, line) from None
+    x, y, w, h = (int(round(parse_number(d[k], k, source, line, limit=MAX_SIDE_PX))) for k in ("x", "y", "w", "h"))
     dist = d.get("distance_m")
-    try:
-        dist = None if dist in (None, "") else float(dist)
-    except (TypeError, ValueError):
-        raise InputError(f"distance_m {dist!r} is not a number", source, line) from None
+    dist = None if dist in (None, "") else parse_number(dist, "distance_m", source, line, low=0, low_open=True,
+                                                         high=1e4)
     kind = str(d.get("kind") or "led").strip()
     if kind not in KINDS:
         raise InputError(f"kind {kind!r} is not one of {', '.join(KINDS)}", source, line)
     if w < 1 or h < 1:
         raise InputError(f"empty region (w={w}, h={h})", source, line)
+    if x < 0 or y < 0:
+        raise InputError(f"region starts outside the image (x={x}, y={y}; must be >= 0)", source, line)
     return Region(str(d["image"]).strip(), str(d["camera"]).strip(), dist, str(d["lighting"] or "").strip(),
                   str(d["label"]).strip(), x, y, w, h, kind, line)
 
@@ -102,19 +102,8 @@ def parse_manifest(text: str, source="manifest", yaml_format: bool | None = None
             raise InputError("YAML manifest must be a list of regions (or {regions: [...]})", source)
         regions = [_region(d, source, None) for d in data]
     else:
-        lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip() and not ln.startswith("#")]
-        if not lines:
-            raise InputError("empty manifest", source)
-        header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
-        missing = [c for c in _REQUIRED if c not in header]
-        if missing:
-            raise InputError(f"manifest header lacks {', '.join(missing)}", source, lines[0][0])
-        regions = []
-        for lineno, ln in lines[1:]:
-            vals = next(csv.reader([ln]))
-            if len(vals) != len(header):
-                raise InputError(f"{len(vals)} fields, header has {len(header)}", source, lineno)
-            regions.append(_region(dict(zip(header, vals)), source, lineno))
+        table = parse_csv(text, source, required=_REQUIRED, need_rows=False, what="manifest")
+        regions = [_region(fields, source, lineno) for lineno, fields in table.rows]
     if not regions:
         raise InputError("manifest lists no regions", source)
     return regions
@@ -123,11 +112,7 @@ def parse_manifest(text: str, source="manifest", yaml_format: bool | None = None
 def read_manifest(path: str | Path) -> list[Region]:
     """Read a CSV or YAML manifest file."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
-    return parse_manifest(text, path)
+    return parse_manifest(read_text(path, "manifest"), path)
 
 
 def manifest_csv(regions: list[Region], comments: list[str] = ()) -> str:

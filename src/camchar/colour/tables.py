@@ -28,12 +28,16 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from camchar.errors import InputError
+from camchar.io.csvfile import parse_csv
+from camchar.io.numbers import parse_number
+from camchar.io.textfile import read_text
 
 __all__ = [
     "Row", "Flag", "TableCheck", "COLUMNS", "AGGREGATE_LABELS", "read_table", "parse_table_csv",
@@ -127,14 +131,38 @@ def _decimals(text: str) -> int:
     return len(text.split(".")[1]) if "." in text else 0
 
 
-def _number(text: str, what: str, path, line) -> float:
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} {text!r} is not a number", path, line) from None
-    if not math.isfinite(v):
-        raise InputError(f"{what} {text!r} is not finite", path, line)
-    return v
+#: Largest digital number of an 8-bit table (GIMP's histogram); ``# bit_depth: 16`` in the
+#: header comments raises it to 65535.
+MAX_DN = {8: 255.0, 16: 65535.0}
+
+
+def _number(text: str, what: str, path, line, **bounds) -> float:
+    return parse_number(text, what, path, line, **bounds)
+
+
+def _check_stats(row: Row, max_dn: float, path, line) -> None:
+    """A mean and median inside ``0..max_dn``, a sigma of at most half the range (the largest a
+    population of values in that range can have), a positive distance."""
+    for stat in ("mean", "median"):
+        v = getattr(row, stat)
+        if not 0 <= v <= max_dn:
+            raise InputError(f"{stat} {v:g} DN is outside 0-{max_dn:g} (an 8-bit table; write "
+                             "'# bit_depth: 16' above the header for 16-bit values)" if max_dn == 255 else
+                             f"{stat} {v:g} DN is outside 0-{max_dn:g}", path, line)
+    if not 0 <= row.sigma <= max_dn / 2:
+        raise InputError(f"sigma {row.sigma:g} DN is outside 0-{max_dn / 2:g}", path, line)
+    if row.distance_m is not None and not 0 < row.distance_m <= 1e4:
+        raise InputError(f"distance_m {row.distance_m:g} must be a positive distance (at most 10 km)", path, line)
+
+
+def _check_unique(rows: list[Row], path) -> None:
+    seen: dict = {}
+    for r in rows:
+        k = r.key() + ((r.distance_m, r.lighting) if r.led == SUMMARY else ())
+        if k in seen:
+            raise InputError(f"row {', '.join(str(x) for x in r.key())} appears twice (first on line {seen[k]})",
+                             path, r.line)
+        seen[k] = r.line
 
 
 def _row_from_fields(d: dict, path, line) -> Row:
@@ -156,25 +184,31 @@ def _row_from_fields(d: dict, path, line) -> Row:
     )
 
 
+def _bit_depth(comments: list[str], path) -> int:
+    for c in comments:
+        m = re.match(r"#\s*bit_depth\s*[:=]\s*(\S+)", c)
+        if m:
+            if m.group(1) not in ("8", "16"):
+                raise InputError(f"bit_depth must be 8 or 16, got {m.group(1)!r}", path)
+            return int(m.group(1))
+    return 8
+
+
 def parse_table_csv(text: str, path=None) -> list[Row]:
-    """Parse a table CSV (lines starting with ``#`` are provenance comments)."""
-    lines = text.splitlines()
-    numbered = [(i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")]
-    if not numbered:
-        raise InputError("no table header found", path)
-    hdr_line, hdr = numbered[0]
-    header = [h.strip() for h in next(csv.reader([hdr]))]
-    if not set(COLUMNS) <= set(header):
-        missing = [c for c in COLUMNS if c not in header]
-        raise InputError(f"header lacks {', '.join(missing)}; need {','.join(COLUMNS)}", path, hdr_line)
+    """Parse a table CSV (lines starting with ``#`` are provenance comments; ``# bit_depth: 16``
+    allows 16-bit values).
+
+    Every value is checked: finite, a mean and median within the bit depth's range, a sigma
+    within half of it, a positive distance, and no row given twice.
+    """
+    table = parse_csv(text, path, required=COLUMNS, what="table CSV")
+    max_dn = MAX_DN[_bit_depth(table.comments, path)]
     rows = []
-    for lineno, ln in numbered[1:]:
-        fields = next(csv.reader([ln]))
-        if len(fields) != len(header):
-            raise InputError(f"{len(fields)} fields, header has {len(header)}", path, lineno)
-        rows.append(_row_from_fields(dict(zip(header, fields)), path, lineno))
-    if not rows:
-        raise InputError("table has a header but no rows", path)
+    for lineno, fields in table.rows:
+        row = _row_from_fields(fields, path, lineno)
+        _check_stats(row, max_dn, path, lineno)
+        rows.append(row)
+    _check_unique(rows, path)
     return rows
 
 
@@ -194,18 +228,17 @@ def parse_table_markdown(text: str, path=None) -> list[Row]:
         if len(cells) != len(header):
             raise InputError(f"{len(cells)} cells, header has {len(header)}", path, i)
         rows.append(_row_from_fields(dict(zip(header, cells)), path, i))
+        _check_stats(rows[-1], MAX_DN[16] if rows[-1].mean > 255 else MAX_DN[8], path, i)
     if not rows:
         raise InputError("no Markdown table rows found", path)
+    _check_unique(rows, path)
     return rows
 
 
 def read_table(path: str | Path) -> list[Row]:
     """Read a table from CSV (``.csv``) or Markdown (``.md``)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", path) from None
+    text = read_text(path, "table")
     if path.suffix.lower() in (".md", ".markdown"):
         return parse_table_markdown(text, path)
     return parse_table_csv(text, path)

@@ -44,6 +44,7 @@ import numpy as np
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_json
 from camchar.io.jsonfile import read_json
+from camchar.io.numbers import check_image_size, check_int, check_number
 from camchar.targets import Board
 
 __all__ = ["Detection", "DetectionSet", "STATUSES", "save_detections", "load_detections", "SCHEMA"]
@@ -98,19 +99,71 @@ class Detection:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any], source: str | None = None) -> "Detection":
-        try:
-            det = cls(
-                image=str(d["image"]), status=str(d["status"]), reason=str(d.get("reason", "")),
-                image_size=d.get("image_size"), ids=d.get("ids", []), pixels=d.get("pixels", []),
-                object_points=d.get("object_points", []), meta=d.get("meta", {}),
-            )
-        except KeyError as e:
-            raise InputError(f"a view lacks {e.args[0]!r}", source) from None
-        for name in ("pixels", "object_points"):
-            if not np.all(np.isfinite(getattr(det, name))):
-                raise InputError(f"view {det.image!r} has non-finite {name} (NaN or inf)", source)
-        return det
+    def from_dict(cls, d: dict[str, Any], source: str | None = None, index: int | None = None) -> "Detection":
+        """A view from its :meth:`to_dict` form, every field checked (types, shapes, finite values).
+
+        Raises
+        ------
+        InputError
+            Naming ``source`` and the view (its index and image) for a missing key, a value of the
+            wrong type, null or non-finite numbers, or pixels far outside the image.
+        """
+        where = f"view {index + 1}" if index is not None else "a view"
+        if not isinstance(d, dict):
+            raise InputError(f"{where} must be an object, got {type(d).__name__}", source)
+        for k in ("image", "status"):
+            if not isinstance(d.get(k), str):
+                raise InputError(f"{where} lacks {k!r} (a string)" if k not in d else
+                                 f"{where}: {k!r} must be a string", source)
+        where = f"{where} ({d['image'][:80]!r})"
+        size = d.get("image_size")
+        if size is not None:
+            size = _check_size(size, f"{where}: image_size", source)
+        status = d["status"]
+        if status not in STATUSES:
+            raise InputError(f"{where}: unknown detection status {status!r}; known: {', '.join(STATUSES)}", source)
+        usable = status in ("found", "partial")
+        arrays = {}
+        for name, width in (("ids", 1), ("pixels", 2), ("object_points", 3)):
+            if name not in d and usable:
+                raise InputError(f"{where} lacks {name!r}", source)
+            arrays[name] = _number_array(d.get(name, []), width, f"{where}: {name}", source)
+        ids = arrays["ids"].reshape(-1)
+        if ids.size and (np.any(ids != np.round(ids)) or np.any(ids < 0)):
+            raise InputError(f"{where}: ids must be whole numbers >= 0", source)
+        if size is not None and arrays["pixels"].size:
+            px, (w, h) = arrays["pixels"], size
+            if np.any(px < -0.5 * w) or np.any(px[:, 0] > 1.5 * w) or np.any(px[:, 1] > 1.5 * h):
+                raise InputError(f"{where}: pixels lie far outside the {w} x {h} image", source)
+        meta = d.get("meta", {})
+        reason = d.get("reason", "")
+        return cls(image=d["image"], status=status, reason=str(reason) if reason is not None else "",
+                   image_size=size, ids=ids.astype(int), pixels=arrays["pixels"],
+                   object_points=arrays["object_points"], meta=meta if isinstance(meta, dict) else {})
+
+
+def _check_size(size, what: str, source) -> tuple[int, int]:
+    return check_image_size(size, source, what=what)
+
+
+def _number_array(value, width: int, what: str, source) -> np.ndarray:
+    """``(N, width)`` float array of a JSON list (of numbers, or of ``width``-lists), all finite."""
+    if not isinstance(value, list):
+        raise InputError(f"{what} must be a list, got {type(value).__name__ if value is not None else 'null'}", source)
+    try:  # the common case at array speed; the loop below finds what is wrong otherwise
+        a = np.array(value)
+        if a.dtype.kind in "iuf" and (a.shape == (len(value), width) or width == 1 and a.ndim == 1) and \
+                np.all(np.abs(a) <= 1e7):
+            return a.astype(float).reshape(-1, width)
+    except (ValueError, TypeError, OverflowError):
+        pass
+    rows = value if width > 1 else [[v] for v in value]
+    for k, r in enumerate(rows):
+        if not isinstance(r, list) or len(r) != width:
+            raise InputError(f"{what}: item {k + 1} must be {width} numbers, got {str(r)[:40]}", source)
+        for v in r:
+            check_number(v, f"{what}: item {k + 1}", source, limit=1e7)
+    return np.array(rows, dtype=float).reshape(-1, width)
 
 
 @dataclass
@@ -154,9 +207,41 @@ class DetectionSet:
     def from_dict(cls, d: dict[str, Any], source: str | None = None) -> "DetectionSet":
         if not isinstance(d, dict) or d.get("schema") != SCHEMA:
             raise InputError(f"not a camchar detections file (schema {SCHEMA!r} expected)", source)
-        board = Board.from_dict(d["board"])
-        views = [Detection.from_dict(v, source) for v in d.get("views", [])]
-        return cls(board, views, image_size=d.get("image_size"), meta=d.get("meta", {}))
+        board = _board(d.get("board"), source)
+        views = d.get("views", [])
+        if not isinstance(views, list):
+            raise InputError("'views' must be a list of views", source)
+        views = [Detection.from_dict(v, source, k) for k, v in enumerate(views)]
+        size = d.get("image_size")
+        if size is not None:
+            size = _check_size(size, "image_size", source)
+        meta = d.get("meta", {})
+        return cls(board, views, image_size=size, meta=meta if isinstance(meta, dict) else {})
+
+
+def _board(d, source) -> Board:
+    """The board of a detections file, each field checked."""
+    if not isinstance(d, dict):
+        raise InputError("lacks the 'board' description" if d is None else "'board' must be an object", source)
+    for k in ("pattern", "cols", "rows", "spacing_m"):
+        if k not in d:
+            raise InputError(f"the board description lacks {k!r}", source)
+    if not isinstance(d["pattern"], str):
+        raise InputError("board pattern must be a name", source)
+    fields = dict(d, cols=check_int(d["cols"], "board cols", source, low=2, high=10_000),
+                  rows=check_int(d["rows"], "board rows", source, low=2, high=10_000),
+                  spacing_m=check_number(d["spacing_m"], "board spacing_m", source, low=0, low_open=True, high=100))
+    for k in ("dot_diameter_m", "marker_size_m"):
+        if fields.get(k) is not None:
+            fields[k] = check_number(fields[k], f"board {k}", source, low=0, low_open=True, high=100)
+    if fields.get("dictionary") is not None and not isinstance(fields["dictionary"], str):
+        raise InputError("board dictionary must be a name", source)
+    try:
+        return Board.from_dict(fields)
+    except InputError as e:
+        raise InputError(e.message, source) from None
+    except (TypeError, ValueError):
+        raise InputError("malformed board description", source) from None
 
 
 def save_detections(path: str | Path, detections: DetectionSet, force: bool = False) -> Path:

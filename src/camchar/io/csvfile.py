@@ -12,7 +12,7 @@ Examples
 >>> parse_csv("label,x_m\\nA\\n", "m.csv")
 Traceback (most recent call last):
 ...
-camchar.errors.InputError: m.csv:2: 1 field(s), the header has 2 (label,x_m)
+camchar.errors.InputError: m.csv:2: 1 fields, the header has 2 (label,x_m)
 """
 
 from __future__ import annotations
@@ -76,14 +76,14 @@ def parse_csv(text: str, path=None, required: Iterable[str] = (), allow_short: b
     hl = numbered[0][0]
     missing = [c for c in required if c not in header]
     if missing:
-        raise InputError(f"header lacks column(s) {', '.join(missing)}; need {','.join(required)}", path, hl)
+        raise InputError(f"header lacks {', '.join(missing)}; need the columns {','.join(required)}", path, hl)
     dup = sorted({h for h in header if h and header.count(h) > 1})
     if dup:
         raise InputError(f"header names column(s) {', '.join(dup)} twice", path, hl)
     rows = []
     for (n, _), r in zip(numbered[1:], parsed[1:]):
         if len(r) > len(header) or (len(r) < len(header) and not allow_short):
-            raise InputError(f"{len(r)} field(s), the header has {len(header)} ({','.join(header)})", path, n)
+            raise InputError(f"{len(r)} fields, the header has {len(header)} ({','.join(header)})", path, n)
         rows.append((n, {h: (r[k].strip() if k < len(r) else "") for k, h in enumerate(header)}))
     if need_rows and not rows:
         raise InputError(f"the {what} file has a header but no data rows", path, hl)

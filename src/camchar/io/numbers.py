@@ -25,11 +25,13 @@ from typing import Any
 
 from camchar.errors import InputError
 
-__all__ = ["parse_number", "check_number", "parse_int", "check_int", "LIMIT"]
+__all__ = ["parse_number", "check_number", "parse_int", "check_int", "check_image_size", "LIMIT", "MAX_SIDE_PX"]
 
 #: Largest magnitude accepted where no tighter bound applies: beyond it products of two
 #: values overflow double precision (1e154 squared is 1e308).
 LIMIT = 1e150
+#: Largest image side accepted from a file (pixels).
+MAX_SIDE_PX = 100_000
 
 
 def _text(v: Any) -> str:
@@ -140,3 +142,21 @@ def parse_int(text: Any, what: str, path=None, line: int | None = None, **bounds
         except ValueError:
             raise InputError(f"{what} is not a whole number ({_text(s)})", path, line) from None
     return check_int(v, what, path, line, **bounds)
+
+
+def check_image_size(size: Any, path=None, line: int | None = None, what: str = "image size") -> tuple[int, int]:
+    """``(width, height)`` as two whole numbers in ``1..MAX_SIDE_PX``, else :class:`InputError`.
+
+    Examples
+    --------
+    >>> check_image_size([768, 576.0])
+    (768, 576)
+    >>> check_image_size([0, 0], "det.json")
+    Traceback (most recent call last):
+    ...
+    camchar.errors.InputError: det.json: image size width must be >= 1, got 0
+    """
+    if isinstance(size, (str, bytes, dict)) or not hasattr(size, "__len__") or len(size) != 2:
+        raise InputError(f"{what} must be [width, height], got {_text(size)}", path, line)
+    return (check_int(size[0], f"{what} width", path, line, low=1, high=MAX_SIDE_PX),
+            check_int(size[1], f"{what} height", path, line, low=1, high=MAX_SIDE_PX))

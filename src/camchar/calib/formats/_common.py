@@ -9,10 +9,10 @@ import numpy as np
 
 from camchar.calib.model import MODELS, CameraModel, model_from_dict
 from camchar.errors import InputError
-from camchar.io.numbers import check_int, check_number
+from camchar.io.numbers import MAX_SIDE_PX, check_image_size, check_number
 
-#: Largest image side accepted from a model file (pixels).
-MAX_SIDE_PX = 100_000
+__all__ = ["make_model", "check_model_dict", "check_image_size", "intrinsics_dist", "model_from_intrinsics",
+           "OPENCV_MODEL_NAMES", "MAX_SIDE_PX"]
 #: Parameters that are focal lengths (pixels): must be positive.
 _FOCAL = ("fx", "fy")
 
@@ -21,14 +21,6 @@ _LAZY_MODULES = {"opencv-fisheye": "camchar.calib.fisheye", "mrcal": "camchar.ca
 
 #: OpenCV distortion model names (the ``distortion_model`` key camchar writes).
 OPENCV_MODEL_NAMES = {"pinhole-brown": "plumb_bob", "opencv-rational": "rational_polynomial", "opencv-fisheye": "fisheye"}
-
-
-def check_image_size(size, path=None, line=None, what: str = "image size") -> tuple[int, int]:
-    """``(width, height)`` as two whole numbers in ``1..MAX_SIDE_PX``, else :class:`InputError`."""
-    if not isinstance(size, (list, tuple, np.ndarray)) or len(size) != 2:
-        raise InputError(f"{what} must be [width, height], got {size!r}"[:200], path, line)
-    return (check_int(size[0], f"{what} width", path, line, low=1, high=MAX_SIDE_PX),
-            check_int(size[1], f"{what} height", path, line, low=1, high=MAX_SIDE_PX))
 
 
 def check_model_dict(d, path=None) -> dict:
