@@ -40,11 +40,17 @@ def pose(
     """
     from camchar.calib.formats import read_model
     from camchar.calib.formats.avi1 import read_avi1
-    from camchar.io.atomic import atomic_write_json, atomic_write_text, check_writable
+    from camchar.io.atomic import atomic_write_json, atomic_write_text, check_folder_writable, check_writable
     from camchar.pose.batch import pose_table, table_csv
     from camchar.pose.fit import PARAM_NAMES, fit_pose
     from camchar.pose.observations import check_in_image, load_markers, load_pixels, load_truth, observation_from_avi1
 
+    from camchar.io.numbers import check_int, check_number
+
+    check_number(sigma, "--sigma", low=0, low_open=True, high=1.0)
+    check_int(camera, "--camera", low=0, high=63)
+    if out is not None and out.exists() and not out.is_dir():
+        raise InputError("--out must be a folder; this is a file", out)
     if not avi1 and not (markers and pixels) and not (markers and images):
         raise InputError("give --avi1 FILE(s), or --markers with --pixels or --images")
     if images and not markers:
@@ -86,15 +92,22 @@ def pose(
         return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(name).stem or name) + ".mfitvid.txt"
 
     if out is not None:
+        check_folder_writable(out)
         for name in ["poses.csv", "poses.json"] + [_mfitvid_name(k) for k in obs]:
             check_writable(out / name, force)
     results, failed = {}, list(bad_images) if images else []
     for name, o in progress(list(obs.items()), total=len(obs), description="pose"):
         try:
-            results[name] = fit_pose(model, o.xyz, o.pixels, sigma_rad=sigma, start_xyz=tru.get(name),
-                                     labels=o.labels, source=o.path or name)
+            r = fit_pose(model, o.xyz, o.pixels, sigma_rad=sigma, start_xyz=tru.get(name),
+                         labels=o.labels, source=o.path or name)
         except InputError as e:
             failed.append((name, str(e)))
+            continue
+        if not (np.all(np.isfinite(r.params)) and np.all(np.isfinite(r.residuals_px))):
+            failed.append((name, f"{o.path or name}: the fit gave non-finite values (check the calibration "
+                                 "and the marker positions)"))
+            continue
+        results[name] = r
     sens = {}
     if sensitivity:
         from camchar.pose.sensitivity import sensitivity_report

@@ -25,8 +25,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
@@ -35,6 +33,9 @@ import numpy as np
 
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
+from camchar.io.csvfile import parse_csv
+from camchar.io.numbers import parse_number
+from camchar.io.textfile import read_text
 
 __all__ = [
     "Observation", "Geometry", "load_markers", "load_pixels", "load_truth", "observation_from_avi1",
@@ -63,26 +64,15 @@ class Geometry:
     lines: dict[str, int] = field(default_factory=dict)
 
 
+#: Largest |x|, |y|, |z| of a marker or camera position (m), and |col|, |row| of a pixel.
+MAX_POSITION_M = 1e7
+MAX_PIXEL = 1e6
+
+
 def _rows(path, text: str | None = None):
     """``(line_number, dict)`` rows of a commented CSV, plus its header field names."""
-    if text is None:
-        try:
-            text = Path(path).read_text()
-        except (OSError, UnicodeDecodeError) as e:
-            raise InputError(f"cannot read: {e}", path) from None
-    lines = text.splitlines()
-    numbered = [(i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")]
-    if not numbered:
-        raise InputError("no header line (file is empty or all comments)", path)
-    reader = csv.reader(io.StringIO("\n".join(ln for _, ln in numbered)))
-    rows = list(reader)
-    header = [h.strip() for h in rows[0]]
-    out = []
-    for (n, _), r in zip(numbered[1:], rows[1:]):
-        if len(r) != len(header):
-            raise InputError(f"expected {len(header)} fields ({','.join(header)}), found {len(r)}", path, n)
-        out.append((n, {h: v.strip() for h, v in zip(header, r)}))
-    return header, numbered[0][0], out
+    table = parse_csv(read_text(path, "CSV") if text is None else text, path, need_rows=False)
+    return table.header, table.header_line, table.rows
 
 
 def _need(header, cols, path, line):
@@ -91,14 +81,8 @@ def _need(header, cols, path, line):
         raise InputError(f"missing column(s) {', '.join(missing)}; header is {','.join(header)}", path, line)
 
 
-def _float(v: str, what: str, path, line) -> float:
-    try:
-        x = float(v)
-    except ValueError:
-        raise InputError(f"{what} is not a number: {v!r}", path, line) from None
-    if not np.isfinite(x):
-        raise InputError(f"{what} is not finite: {v!r}", path, line)
-    return x
+def _float(v: str, what: str, path, line, limit: float = MAX_POSITION_M) -> float:
+    return parse_number(v, what, path, line, limit=limit)
 
 
 def load_markers(path, text: str | None = None) -> Geometry:
@@ -135,7 +119,7 @@ def load_pixels(path, geometry: Geometry, text: str | None = None) -> dict[str, 
         if lab in a["labels"]:
             raise InputError(f"marker {lab!r} given twice for image {img!r}", path, n)
         a["labels"].append(lab)
-        a["px"].append([_float(r["col"], "col", path, n), _float(r["row"], "row", path, n)])
+        a["px"].append([_float(r["col"], "col", path, n, MAX_PIXEL), _float(r["row"], "row", path, n, MAX_PIXEL)])
         a["lines"].append(n)
     out = {}
     for img, a in acc.items():
@@ -152,7 +136,13 @@ def load_truth(path, text: str | None = None) -> dict[str, np.ndarray]:
     """Read measured camera positions (``image,x_m,y_m,z_m``)."""
     header, hl, rows = _rows(path, text)
     _need(header, ("image", "x_m", "y_m", "z_m"), path, hl)
-    return {r["image"]: np.array([_float(r[k], k, path, n) for k in ("x_m", "y_m", "z_m")]) for n, r in rows}
+    out, lines = {}, {}
+    for n, r in rows:
+        if r["image"] in out:
+            raise InputError(f"image {r['image']!r} given twice (first on line {lines[r['image']]})", path, n)
+        out[r["image"]] = np.array([_float(r[k], k, path, n) for k in ("x_m", "y_m", "z_m")])
+        lines[r["image"]] = n
+    return out
 
 
 def observation_from_avi1(avi, geometry: Geometry | None = None, image: str | None = None) -> Observation:
