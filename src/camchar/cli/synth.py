@@ -54,6 +54,17 @@ def calib(
     from camchar.synth.render import RenderSettings
     from camchar.targets import Board
 
+    from camchar.cli.detect import check_board_options
+    from camchar.io.numbers import check_int, check_number
+
+    check_board_options(cols, rows, spacing, dot_diameter, marker_size)
+    check_int(views, "--views", low=1, high=100_000)
+    check_int(supersample, "--supersample", low=1, high=16)
+    for value, name, high in ((noise_dn, "--noise-dn", 1e4), (blur_px, "--blur-px", 100), (vignetting, "--vignetting", 1),
+                              (interlace_shift, "--interlace-shift", 100), (max_tilt, "--max-tilt", 89)):
+        check_number(value, name, low=0, high=high)
+    if jpeg is not None:
+        check_int(jpeg, "--jpeg", low=1, high=100)
     board = Board(pattern, cols, rows, spacing, dot_diameter_m=dot_diameter, marker_size_m=marker_size,
                   dictionary=dictionary)
     cam = preset_camera(camera)
