@@ -494,6 +494,15 @@ CASES: list[Case] = [
     Case("calibrate-csv-pixel-outside", calibrate(_edit("points", "# image_size: 768 576", "# image_size: 76 57")),
          "bad-points.csv"),
     Case("calibrate-csv-short-row", calibrate(_edit("points", "v0,0,", "v0,")), "bad-points.csv"),
+    Case("calibrate-csv-bom-binary", calibrate(_bytes("bb.csv", b"\xef\xbb\xbf" + BIN)), "bb.csv"),
+    Case("calibrate-out-is-file", lambda d, f: ["calibrate", str(f["detections"]), "--out", str(_regular("calf")(d, f)),
+                                                "--models", "heikkila"], "calf"),
+    Case("calibrate-det-missing", calibrate(lambda d, f: d / "nodet.json"), "nodet.json"),
+    Case("detect-truncated-png-in-batch", detect_folder(_bomb_folder("cut.png", b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR")),
+         "cut.png", code=1, writes=("dets.json",)),
+    Case("convert-missing-file", convert(lambda d, f: d / "nofile.yaml"), "nofile.yaml"),
+    Case("convert-imagecal-camera-count-huge", convert(_edit("imagecal", "  2      10", "  99999999      10")),
+         "bad-cam.imagecal.txt"),
 ]
 
 

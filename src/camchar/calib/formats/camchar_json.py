@@ -46,7 +46,7 @@ def read_model_json(path, name: str | None = None) -> CameraModel:
         if isinstance(models, dict):
             items = list(models.items())
         elif isinstance(models, list) and all(isinstance(m, dict) for m in models):
-            items = [(m.get("model"), m) for m in models]
+            items = [(m.get("model") if isinstance(m.get("model"), str) else k, m) for k, m in enumerate(models)]
         else:
             raise InputError("'models' must be a mapping of name -> model (or a list of models)", path)
         if not items:
@@ -62,5 +62,7 @@ def read_model_json(path, name: str | None = None) -> CameraModel:
             d = hit[0]
     if not isinstance(d, dict):
         raise InputError("a camera model JSON file must hold an object", path)
+    if isinstance(d.get("model"), dict):  # a calibration.json fit: {"model": model_dict, "rms...": ...}
+        d = d["model"]
     d = {k: v for k, v in d.items() if k != "schema"}
     return make_model(d, path)
