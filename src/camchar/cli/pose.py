@@ -45,12 +45,7 @@ def pose(
     from camchar.pose.fit import PARAM_NAMES, fit_pose
     from camchar.pose.observations import check_in_image, load_markers, load_pixels, load_truth, observation_from_avi1
 
-    from camchar.io.numbers import check_int, check_number
-
-    check_number(sigma, "--sigma", low=0, low_open=True, high=1.0)
-    check_int(camera, "--camera", low=0, high=63)
-    if out is not None and out.exists() and not out.is_dir():
-        raise InputError("--out must be a folder; this is a file", out)
+    _check_options(sigma, camera, out)
     if not avi1 and not (markers and pixels) and not (markers and images):
         raise InputError("give --avi1 FILE(s), or --markers with --pixels or --images")
     if images and not markers:
@@ -103,7 +98,7 @@ def pose(
         except InputError as e:
             failed.append((name, str(e)))
             continue
-        if not (np.all(np.isfinite(r.params)) and np.all(np.isfinite(r.residuals_px))):
+        if not _finite(r):
             failed.append((name, f"{o.path or name}: the fit gave non-finite values (check the calibration "
                                  "and the marker positions)"))
             continue
@@ -140,6 +135,19 @@ def pose(
         for n, e in failed:
             info(f"[yellow]rejected[/] {n}: {e}")
         raise typer.Exit(EXIT_PARTIAL)
+
+
+def _check_options(sigma, camera, out) -> None:
+    from camchar.io.numbers import check_int, check_number
+
+    check_number(sigma, "--sigma", low=0, low_open=True, high=1.0)
+    check_int(camera, "--camera", low=0, high=63)
+    if out is not None and out.exists() and not out.is_dir():
+        raise InputError("--out must be a folder; this is a file", out)
+
+
+def _finite(r) -> bool:
+    return bool(np.all(np.isfinite(r.params)) and np.all(np.isfinite(r.residuals_px)))
 
 
 def _summary(rows, results, sens, failed, have_truth):

@@ -28,11 +28,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import yaml
 
 from camchar.calib.formats._common import OPENCV_MODEL_NAMES, check_image_size, intrinsics_dist, model_from_intrinsics
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_text, check_writable
+from camchar.io.numbers import check_int, check_number
 from camchar.io.textfile import read_text
 
 __all__ = ["format_opencv_yaml", "write_opencv_yaml", "read_opencv_yaml", "can_write_opencv"]
@@ -67,39 +69,67 @@ def write_opencv_yaml(path, model: CameraModel, force: bool = False) -> Path:
     return atomic_write_text(path, format_opencv_yaml(model), force=force)
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's pure-Python safe loader with OpenCV's ``!!opencv-matrix`` tag (any other tag is
+    read as its plain value)."""
+
+
+def _tagged(loader, suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        return loader.construct_mapping(node, deep=True)
+    if isinstance(node, yaml.SequenceNode):
+        return loader.construct_sequence(node, deep=True)
+    return loader.construct_scalar(node)
+
+
+_Loader.add_multi_constructor("tag:yaml.org,2002:opencv-", _tagged)
+_Loader.add_multi_constructor("!", _tagged)
+
+
+def _matrix(doc: dict, key: str, path) -> np.ndarray | None:
+    """The ``rows x cols`` matrix stored under ``key`` (None when absent), every value checked."""
+    m = doc.get(key)
+    if m is None:
+        return None
+    if not isinstance(m, dict) or not isinstance(m.get("data"), list):
+        raise InputError(f"{key} must be an opencv-matrix (rows, cols, dt, data)", path)
+    r = check_int(m.get("rows"), f"{key} rows", path, low=1, high=100)
+    c = check_int(m.get("cols"), f"{key} cols", path, low=1, high=100)
+    data = [check_number(v, f"{key} value {k + 1}", path, limit=1e12) for k, v in enumerate(m["data"])]
+    if len(data) != r * c:
+        raise InputError(f"{key}: {len(data)} data values do not fill {r} rows x {c} cols", path)
+    return np.array(data, dtype=float).reshape(r, c)
+
+
 def _read_nodes(path) -> tuple:
-    """``(K, D, width, height, distortion_model)`` as OpenCV reads them; InputError naming the file
-    for text OpenCV cannot parse (truncated or malformed matrices raise inside ``cv2.FileStorage``)."""
+    """``(K, D, width, height, distortion_model)`` of an OpenCV YAML file.
+
+    Parsed in Python (PyYAML) rather than by ``cv2.FileStorage``, which fails assertions on
+    truncated matrices and can abort the whole process on malformed text.
+    """
     text = read_text(path, "OpenCV YAML")
-    if not text.strip():
-        raise InputError("empty file; not an OpenCV YAML file", path)
+    lines = text.splitlines()
+    if lines and lines[0].startswith("%YAML"):  # OpenCV writes "%YAML:1.0" or "%YAML 1.2"
+        lines = lines[1:]
     try:
-        fs = cv2.FileStorage(text, cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_MEMORY)
-    except (cv2.error, SystemError) as e:
-        raise InputError(f"not a readable OpenCV YAML file ({_cv_reason(e)})", path) from None
-    try:
-        K = fs.getNode("camera_matrix").mat()
-        D = fs.getNode("distortion_coefficients").mat()
-        w = fs.getNode("image_width").real()
-        h = fs.getNode("image_height").real()
-        dm = fs.getNode("distortion_model")
-        dm = dm.string() if dm.isString() else "" if dm.empty() else None
-    except (cv2.error, SystemError) as e:
-        raise InputError(f"not a readable OpenCV YAML file ({_cv_reason(e)})", path) from None
-    finally:
-        fs.release()
-    if dm is None:
+        doc = yaml.load("\n".join(lines), Loader=_Loader)  # noqa: S506 - a safe loader
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        raise InputError(f"not a readable OpenCV YAML file ({getattr(e, 'problem', None) or 'malformed'})", path,
+                         None if mark is None else mark.line + 1 + (len(text.splitlines()) - len(lines))) from None
+    except RecursionError:
+        raise InputError("not a readable OpenCV YAML file (nested too deeply)", path) from None
+    if not isinstance(doc, dict):
+        raise InputError("not an OpenCV YAML file (no mapping of camera_matrix, distortion_coefficients, ...)", path)
+    K = _matrix(doc, "camera_matrix", path)
+    D = _matrix(doc, "distortion_coefficients", path)
+    size = [doc.get(k) for k in ("image_width", "image_height")]
+    if any(v is None for v in size):
+        raise InputError("missing image_width / image_height", path)
+    dm = doc.get("distortion_model", "")
+    if not isinstance(dm, str):
         raise InputError("distortion_model must be a name (plumb_bob, rational_polynomial or fisheye)", path)
-    return K, D, w, h, dm
-
-
-def _cv_reason(e: Exception) -> str:
-    """The useful part of an OpenCV error: the failed check, without file names and line numbers."""
-    text = str(e.__cause__ or e).strip().splitlines()[-1] if str(e.__cause__ or e).strip() else ""
-    if "Assertion failed" in text:
-        text = text.split("Assertion failed)")[-1].split(" in function")[0].strip()
-        return f"malformed matrix or value: {text}"[:160]
-    return "malformed or truncated YAML"
+    return K, D, size[0], size[1], dm
 
 
 def read_opencv_yaml(path) -> CameraModel:
@@ -118,9 +148,7 @@ def read_opencv_yaml(path) -> CameraModel:
         raise InputError("missing or malformed camera_matrix (need a 3x3 opencv-matrix)", path)
     if D is None:
         raise InputError("missing distortion_coefficients", path)
-    if not (np.isfinite(w) and np.isfinite(h) and w > 0 and h > 0):
-        raise InputError("missing image_width / image_height (need positive whole numbers)", path)
-    size = check_image_size((w, h), path)
+    size = check_image_size((w, h), path, what="image_width/image_height:")
     D = D.ravel()
     if dm in _FROM_OPENCV:
         name = _FROM_OPENCV[dm]

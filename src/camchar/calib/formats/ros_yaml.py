@@ -99,6 +99,8 @@ def read_ros_yaml(path) -> CameraModel:
         mark = getattr(e, "problem_mark", None)
         raise InputError(f"not valid YAML ({getattr(e, 'problem', None) or 'malformed'})", path,
                          None if mark is None else mark.line + 1) from None
+    except RecursionError:
+        raise InputError("not valid YAML (nested too deeply)", path) from None
     if not isinstance(doc, dict):
         raise InputError("not a ROS camera_info YAML mapping", path)
     for k in ("image_width", "image_height", "distortion_model"):
