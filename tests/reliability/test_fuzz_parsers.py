@@ -4,7 +4,7 @@ with :class:`InputError` naming the file; no other exception escapes.
 Mutations of the valid files of :mod:`reliability_inputs`: byte flips, truncation, one number
 replaced by ``nan`` / ``inf`` / ``1e300`` / ``-1`` / ``0`` / a huge or non-numeric string, a line
 deleted or repeated, a byte-order mark, and for JSON files a key deleted or a value replaced by
-another type. Settings: ``MAX_EXAMPLES`` examples per parser, no deadline, derandomised (the
+another type. Settings: ``MAX_EXAMPLES`` (100; ``CAMCHAR_FUZZ_EXAMPLES``) examples per parser, no deadline, derandomised (the
 same examples every run, so a failure reproduces).
 """
 
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import tempfile
 from pathlib import Path
@@ -24,7 +25,7 @@ from hypothesis import strategies as st
 from camchar.errors import InputError
 from reliability_inputs import write_valid_inputs
 
-MAX_EXAMPLES = 100
+MAX_EXAMPLES = int(os.environ.get("CAMCHAR_FUZZ_EXAMPLES", "100"))  # more for a long hunt
 SETTINGS = settings(max_examples=MAX_EXAMPLES, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 

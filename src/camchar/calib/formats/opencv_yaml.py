@@ -124,8 +124,6 @@ def _read_nodes(path) -> tuple:
     K = _matrix(doc, "camera_matrix", path)
     D = _matrix(doc, "distortion_coefficients", path)
     size = [doc.get(k) for k in ("image_width", "image_height")]
-    if any(v is None for v in size):
-        raise InputError("missing image_width / image_height", path)
     dm = doc.get("distortion_model", "")
     if not isinstance(dm, str):
         raise InputError("distortion_model must be a name (plumb_bob, rational_polynomial or fisheye)", path)
@@ -148,6 +146,8 @@ def read_opencv_yaml(path) -> CameraModel:
         raise InputError("missing or malformed camera_matrix (need a 3x3 opencv-matrix)", path)
     if D is None:
         raise InputError("missing distortion_coefficients", path)
+    if w is None or h is None:
+        raise InputError("missing image_width / image_height", path)
     size = check_image_size((w, h), path, what="image_width/image_height:")
     D = D.ravel()
     if dm in _FROM_OPENCV:
