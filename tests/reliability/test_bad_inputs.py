@@ -277,12 +277,9 @@ def _header_only(kind, keep):
     return make
 
 
-def _bom(kind, what=None):
-    def make(d, f):
-        p = d / f"bom-{f[kind].name}"
-        p.write_bytes(b"\xef\xbb\xbf" + f[kind].read_bytes())
-        return p
-    return make
+def at(name):
+    """The message must name this path of the case's folder (not merely contain a short word)."""
+    return lambda d: str(d / name)
 
 
 def _truncate(kind, frac):
@@ -300,10 +297,10 @@ CASES: list[Case] = [
     # ---- synth
     Case("synth-views-0", argv("synth", "calib", "--out", path_("s"), "--views", "0"), "--views"),
     Case("synth-views-negative", argv("synth", "calib", "--out", path_("s"), "--views", "-3"), "--views"),
-    Case("synth-spacing-nan", argv("synth", "calib", "--out", path_("s"), "--spacing", "nan", "--views", "1"), "spacing"),
-    Case("synth-cols-1", argv("synth", "calib", "--out", path_("s"), "--cols", "1", "--views", "1"), "cols"),
-    Case("synth-out-is-file", with_prep(_regular("s"), argv("synth", "calib", "--out", path_("s"), "--views", "1")), "s"),
-    Case("synth-noise-nan", argv("synth", "calib", "--out", path_("s"), "--noise-dn", "nan", "--views", "1"), "noise"),
+    Case("synth-spacing-nan", argv("synth", "calib", "--out", path_("s"), "--spacing", "nan", "--views", "1"), "--spacing"),
+    Case("synth-cols-1", argv("synth", "calib", "--out", path_("s"), "--cols", "1", "--views", "1"), "--cols"),
+    Case("synth-out-is-file", with_prep(_regular("s"), argv("synth", "calib", "--out", path_("s"), "--views", "1")), at("s")),
+    Case("synth-noise-nan", argv("synth", "calib", "--out", path_("s"), "--noise-dn", "nan", "--views", "1"), "--noise-dn"),
     # ---- detect
     Case("detect-bomb-30000", detect_folder(_bomb_folder("bomb.png", BOMB)), "bomb.png", code=1, writes=("dets.json",)),
     Case("detect-bomb-100000", detect_folder(_bomb_folder("huge.png", HUGE)), "huge.png", code=1, writes=("dets.json",)),
@@ -323,20 +320,20 @@ CASES: list[Case] = [
     Case("detect-max-pixels-0", detect("--max-pixels", "0"), "--max-pixels"),
     Case("detect-workers-negative", detect("--workers", "-1"), "--workers"),
     Case("detect-workers-0", detect("--workers", "0"), "--workers"),
-    Case("detect-spacing-nan", detect("--spacing", "nan"), "spacing"),
-    Case("detect-spacing-negative", detect("--spacing", "-0.02"), "spacing"),
-    Case("detect-cols-0", detect("--cols", "0"), "cols"),
+    Case("detect-spacing-nan", detect("--spacing", "nan"), "--spacing"),
+    Case("detect-spacing-negative", detect("--spacing", "-0.02"), "--spacing"),
+    Case("detect-cols-0", detect("--cols", "0"), "--cols"),
     Case("detect-image-size-0", detect("--image-size", "0x0"), "--image-size"),
     Case("detect-image-size-text", detect("--image-size", "big"), "--image-size"),
     Case("detect-every-0", detect("--every", "0", "--video", lambda d, f: str(f["image"])), "--every"),
     Case("detect-missing-input", detect(inputs=("nothing-here.png",)), "nothing-here.png"),
     Case("detect-empty-folder", lambda d, f: ["detect", str(_folder("empty")(d, f)), "--cols", "9", "--rows", "6"],
-         "empty"),
-    Case("detect-out-is-folder", detect("--out", lambda d, f: str(_folder("outdir")(d, f))), "outdir"),
-    Case("detect-out-parent-is-file", detect("--out", lambda d, f: str(_regular("afile")(d, f) / "det.json")), "afile"),
+         at("empty")),
+    Case("detect-out-is-folder", detect("--out", lambda d, f: str(_folder("outdir")(d, f))), at("outdir")),
+    Case("detect-out-parent-is-file", detect("--out", lambda d, f: str(_regular("afile")(d, f) / "det.json")), at("afile")),
     Case("detect-out-readonly", detect("--out", lambda d, f: str(_readonly("ro")(d, f) / "det.json")), "ro",
          root_ok=False),
-    Case("detect-overlays-is-file", detect("--overlays", lambda d, f: str(_regular("ov")(d, f))), "ov"),
+    Case("detect-overlays-is-file", detect("--overlays", lambda d, f: str(_regular("ov")(d, f))), at("ov")),
     # ---- convert (model readers)
     Case("convert-opencv-fx-0", convert(_yaml_edit("400.,", "0.,")), "bad-cam.opencv.yaml"),
     Case("convert-opencv-fx-nan", convert(_yaml_edit("400.,", ".nan,")), "bad-cam.opencv.yaml"),
@@ -368,11 +365,11 @@ CASES: list[Case] = [
     Case("convert-imagecal-binary", convert(_bytes("bin.imagecal.txt", BIN)), "bin.imagecal.txt"),
     Case("convert-imagecal-truncated", convert(_truncate("imagecal", 0.9)), "trunc-cam.imagecal.txt"),
     Case("convert-out-is-folder", lambda d, f: ["convert", str(f["opencv"]), "--to", "json", "-o",
-                                                str(_folder("odir")(d, f))], "odir"),
+                                                str(_folder("odir")(d, f))], at("odir")),
     Case("convert-out-parent-is-file", lambda d, f: ["convert", str(f["opencv"]), "--to", "json", "-o",
-                                                     str(_regular("pf")(d, f) / "x.json")], "pf"),
+                                                     str(_regular("pf")(d, f) / "x.json")], at("pf")),
     Case("convert-out-readonly", lambda d, f: ["convert", str(f["opencv"]), "--to", "json", "-o",
-                                               str(_readonly("ro")(d, f) / "x.json")], "ro", root_ok=False),
+                                               str(_readonly("ro")(d, f) / "x.json")], at("ro"), root_ok=False),
     # ---- ifov
     Case("ifov-distance-nan", ifov("--distance", "nan"), "--distance"),
     Case("ifov-square-inf", ifov("--square", "inf"), "--square"),
@@ -397,7 +394,7 @@ CASES: list[Case] = [
     Case("colour-table-binary", table(_bytes("bin.csv", BIN)), "bin.csv"),
     Case("colour-table-header-only", table(_table_rows(lambda ls, h: ls[:h + 1])), "bad-table.csv"),
     Case("colour-table-missing", table(lambda d, f: d / "none.csv"), "none.csv"),
-    Case("colour-table-folder", table(_folder("tdir")), "tdir"),
+    Case("colour-table-folder", table(_folder("tdir")), at("tdir")),
     Case("colour-analyse-manifest-binary", lambda d, f: ["colour", "analyse", str(_bytes("m.csv", BIN)(d, f)),
                                                          "--out", str(d / "c")], "m.csv"),
     Case("colour-analyse-distance-negative", lambda d, f: ["colour", "analyse",
@@ -406,7 +403,7 @@ CASES: list[Case] = [
     Case("colour-analyse-distance-nan", lambda d, f: ["colour", "analyse", str(_edit("manifest", "0.5", "nan")(d, f)),
                                                       "--out", str(d / "c")], "bad-manifest.csv"),
     Case("colour-analyse-out-is-file", lambda d, f: ["colour", "analyse", str(f["manifest"]), "--out",
-                                                     str(_regular("c")(d, f)), "--no-plots"], "c"),
+                                                     str(_regular("c")(d, f)), "--no-plots"], at("c")),
     Case("colour-detect-detector-garbage", lambda d, f: ["colour", "detect", str(f["image"]), "--detector",
                                                          str(_bytes("det.json", b"{nope")(d, f))], "det.json"),
     Case("colour-find-min-area-0", lambda d, f: ["colour", "find", str(f["image"]), "--manifest-out", str(d / "m.csv"),
@@ -436,7 +433,7 @@ CASES: list[Case] = [
     Case("led-choose-visibility-negative", led("choose", "--visibility-km", "-1"), "--visibility-km"),
     Case("led-choose-camera-model-garbage", led("choose", "--camera-model",
                                                 lambda d, f: str(_bytes("cm.json", b"{x")(d, f))), "cm.json"),
-    Case("led-choose-out-is-file", led("choose", "--out", lambda d, f: str(_regular("vis")(d, f))), "vis"),
+    Case("led-choose-out-is-file", led("choose", "--out", lambda d, f: str(_regular("vis")(d, f))), at("vis")),
     Case("led-range-altitude-200", led("range", "--altitude-km", "200"), "--altitude-km"),
     Case("led-range-snr-0", led("range", "--snr", "0"), "--snr"),
     Case("led-range-leds-file-garbage", led("range", "--leds-file", lambda d, f: str(_bytes("leds.yaml", BIN)(d, f))),
@@ -462,7 +459,7 @@ CASES: list[Case] = [
          "po"),
     Case("pose-calibration-missing", pose_cal(lambda d, f: d / "nocal.txt"), "nocal.txt"),
     # ---- report
-    Case("report-missing-folder", argv("report", path_("nores"), "-o", path_("r.pdf")), "nores"),
+    Case("report-missing-folder", argv("report", path_("nores"), "-o", path_("r.pdf")), at("nores")),
     Case("report-out-is-folder", lambda d, f: ["report", str(_folder("res")(d, f)), "-o", str(_folder("pdfdir")(d, f))],
          "pdfdir"),
     # ---- calibrate's input readers
@@ -496,7 +493,7 @@ CASES: list[Case] = [
     Case("calibrate-csv-short-row", calibrate(_edit("points", "v0,0,", "v0,")), "bad-points.csv"),
     Case("calibrate-csv-bom-binary", calibrate(_bytes("bb.csv", b"\xef\xbb\xbf" + BIN)), "bb.csv"),
     Case("calibrate-out-is-file", lambda d, f: ["calibrate", str(f["detections"]), "--out", str(_regular("calf")(d, f)),
-                                                "--models", "heikkila"], "calf"),
+                                                "--models", "heikkila"], at("calf")),
     Case("calibrate-det-missing", calibrate(lambda d, f: d / "nodet.json"), "nodet.json"),
     Case("detect-truncated-png-in-batch", detect_folder(_bomb_folder("cut.png", b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR")),
          "cut.png", code=1, writes=("dets.json",)),
@@ -583,3 +580,20 @@ def test_bad_input_entry_point(name: str, tmp_path: Path, valid: Path):
     env = dict(os.environ, PYTHONPATH=src + os.pathsep + os.environ.get("PYTHONPATH", ""), COLUMNS="200")
     r = subprocess.run([str(exe)] + [str(a) for a in args], capture_output=True, text=True, env=env, timeout=120)
     _check(case, tmp_path, r.returncode, r.stdout + r.stderr, before)
+
+
+@pytest.mark.parametrize("kind, args", [
+    ("table", ["colour", "--from-table", "{}"]),
+    ("markers", ["pose", "-c", "{imagecal}", "--markers", "{}", "--pixels", "{pixels}"]),
+])
+def test_byte_order_mark_is_accepted(kind, args, tmp_path, valid):
+    """A spreadsheet's UTF-8 byte-order mark does not make the header "lack all columns"."""
+    from camchar.cli import app
+
+    f = _setup(tmp_path, valid)
+    bom = tmp_path / f"bom-{f[kind].name}"
+    bom.write_bytes(b"\xef\xbb\xbf" + f[kind].read_bytes())
+    argv_ = [a.format(bom, imagecal=f["imagecal"], pixels=f["pixels"]) for a in args]
+    r = CliRunner().invoke(app, argv_)
+    assert r.exit_code == 0, r.output
+    assert not RAW.search(r.output)
