@@ -202,3 +202,13 @@ def test_detect_checks_the_output_folder_before_detecting(tmp_path, monkeypatch)
                                  "--out", str(ro / "det.json"), "--workers", "1"])
     assert r.exit_code == 2 and "permission denied" in r.output and str(ro) in r.output
     assert calls == [] and list(ro.iterdir()) == []
+
+
+def test_colour_image_reader_checks_the_header_too(tmp_path):
+    from camchar.colour.images import read_image as read_colour
+
+    p = tmp_path / "bomb.png"
+    p.write_bytes(png_header_only(30000, 30000))
+    with pytest.raises(InputError, match="30000 x 30000") as e:
+        read_colour(p)
+    assert e.value.path == str(p)

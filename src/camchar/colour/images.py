@@ -83,8 +83,11 @@ def read_image(path: str | Path) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise InputError("image file not found", path)
-    data = np.fromfile(str(path), dtype=np.uint8)
-    img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
+    from camchar.detect.image import read_image as read_checked
+
+    img, reason = read_checked(path)  # the header checked against the pixel limit before decoding
+    if img is None and reason != "not a decodable image":
+        raise InputError(f"cannot read image: {reason}", path)
     if img is None:
         raise InputError("cannot read image (not an image file or corrupt)", path)
     if img.dtype not in (np.uint8, np.uint16):

@@ -19,7 +19,7 @@ Examples
 >>> header_size(png.tobytes())
 (64, 48)
 >>> check_header(png.tobytes(), max_pixels=1000)
-'the header declares 64 x 48 = 3072 pixels, above the limit of 1000 (raise it with --max-pixels)'
+'the header declares 64 x 48 = 3072 pixels, above the limit of 1000 (camchar detect --max-pixels raises it)'
 """
 
 from __future__ import annotations
@@ -148,7 +148,7 @@ def check_header(data: bytes, max_pixels: int = DEFAULT_MAX_PIXELS) -> str:
         return f"the header declares an empty image ({w} x {h} pixels)"
     if w * h > max_pixels:
         return (f"the header declares {w} x {h} = {w * h} pixels, above the limit of {max_pixels} "
-                "(raise it with --max-pixels)")
+                "(camchar detect --max-pixels raises it)")
     return ""
 
 
@@ -185,7 +185,7 @@ def read_image(path: str | Path, max_pixels: int = DEFAULT_MAX_PIXELS,
         return None, "not a decodable image"
     if img.shape[0] * img.shape[1] > max_pixels:
         return None, (f"image is {img.shape[1]} x {img.shape[0]} pixels, above the limit of {max_pixels} "
-                      "(raise it with --max-pixels)")
+                      "(camchar detect --max-pixels raises it)")
     return img, ""
 
 
