@@ -62,7 +62,7 @@ def read_control_points(path, image_size=None) -> CalibData:
     text = read_text(path, "CSV")
     table = parse_csv(text, path, required=CSV_COLUMNS, allow_short=False)
     for c in table.comments:
-        m = re.match(r"#\s*image_size\s*[:=]\s*(\S+)[\s,x]+(\S+)", c)
+        m = re.match(r"#\s*image_size\s*[:=]\s*([^\s,x]+)[\s,x]+([^\s,x]+)", c)
         if m and image_size is None:
             line = next(i for i, ln in enumerate(text.splitlines(), 1) if ln.strip() == c)
             image_size = (m.group(1), m.group(2))

@@ -13,7 +13,10 @@ from camchar.io.numbers import MAX_SIDE_PX, check_image_size, check_number
 
 __all__ = ["make_model", "check_model_dict", "check_image_size", "intrinsics_dist", "model_from_intrinsics",
            "OPENCV_MODEL_NAMES", "MAX_SIDE_PX"]
-#: Parameters that are focal lengths (pixels): must be positive.
+#: Smallest focal length accepted (pixels): below it a pixel spans more than 89 degrees, and
+#: subnormal values (1e-320) overflow the projection.
+MIN_FOCAL_PX = 0.01
+#: Parameters that are focal lengths (pixels): at least ``MIN_FOCAL_PX``.
 _FOCAL = ("fx", "fy")
 
 #: camchar model name -> module that registers it (imported only when needed).
@@ -45,7 +48,7 @@ def check_model_dict(d, path=None) -> dict:
     for k, v in items:
         name = str(k) if isinstance(p, dict) else f"parameter {k}"
         if name in _FOCAL:
-            check_number(v, name, path, low=0, low_open=True, limit=1e9)
+            check_number(v, name, path, low=MIN_FOCAL_PX, limit=1e9)
         else:
             check_number(v, name, path, limit=1e12)
     return d
