@@ -212,3 +212,35 @@ def test_colour_image_reader_checks_the_header_too(tmp_path):
     with pytest.raises(InputError, match="30000 x 30000") as e:
         read_colour(p)
     assert e.value.path == str(p)
+
+
+def test_one_error_path_for_os_errors(capsys):
+    import typer
+
+    from camchar.cli.common import handle_errors
+
+    @handle_errors
+    def command():
+        raise IsADirectoryError(21, "Is a directory", "/data/out")
+
+    with pytest.raises(typer.Exit) as e:
+        command()
+    err = capsys.readouterr().err
+    assert e.value.exit_code == 2 and "/data/out: is a folder, not a file" in err and "IsADirectory" not in err
+
+
+def test_numpy_warnings_silenced_camchar_warnings_kept():
+    import warnings
+
+    from camchar.cli.common import handle_errors
+
+    @handle_errors
+    def command():
+        np.log(np.array([-1.0, 0.0]))
+        np.mean(np.array([]))
+        warnings.warn("camchar: the board is nearly fronto-parallel", UserWarning)
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        command()
+    assert [str(w.message) for w in seen] == ["camchar: the board is nearly fronto-parallel"]
