@@ -129,6 +129,9 @@ class Detection:
                 raise InputError(f"{where} lacks {name!r}", source)
             arrays[name] = _number_array(d.get(name, []), width, f"{where}: {name}", source)
         ids = arrays["ids"].reshape(-1)
+        lengths = (ids.size, len(arrays["pixels"]), len(arrays["object_points"]))
+        if len(set(lengths)) > 1:
+            raise InputError(f"{where}: ids, pixels and object_points differ in length {lengths}", source)
         if ids.size and (np.any(ids != np.round(ids)) or np.any(ids < 0)):
             raise InputError(f"{where}: ids must be whole numbers >= 0", source)
         if size is not None and arrays["pixels"].size:
