@@ -5,12 +5,20 @@ milliseconds and need nothing pickled but their results. It also copies only the
 thread: a lock another thread held stays locked in the child forever. So camchar forks only
 where the platform can, from a process with no other Python thread, and with OpenCV's own
 thread pool stopped first (:func:`one_opencv_thread`); OpenBLAS stops its threads itself
-before a fork. Elsewhere the callers fall back to threads or to serial work.
+before a fork. Elsewhere the work is done serially (or, for work that releases the
+interpreter lock, in threads).
+
+The workers belong to the process that started them: on Linux they are killed when it dies
+(``prctl(PR_SET_PDEATHSIG, SIGKILL)``, see prctl(2)), even by ``SIGKILL``; they ignore
+``SIGINT`` (a Ctrl-C reaches the terminal's whole process group), so the parent alone
+handles an interrupt, and stops them.
 
 Examples
 --------
 >>> fork_map(lambda x: x * x, [1, 2, 3], workers=2)
 [1, 4, 9]
+>>> list(fork_imap(abs, [-1, 2, -3], workers=2))
+[1, 2, 3]
 """
 
 from __future__ import annotations
@@ -18,15 +26,20 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
+import sys
 import threading
 import warnings
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Sequence
 
 import cv2
 
-__all__ = ["can_fork", "fork_pool", "fork_map", "run_isolated", "one_opencv_thread", "WorkerDied"]
+__all__ = ["can_fork", "fork_pool", "fork_map", "fork_imap", "run_isolated", "one_opencv_thread", "WorkerDied"]
+
+#: prctl(2) option: the signal a process gets when the thread that forked it ends.
+_PR_SET_PDEATHSIG = 1
 
 
 @contextlib.contextmanager
@@ -45,7 +58,24 @@ def can_fork() -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
-def _init(nice: int) -> None:
+def _die_with_parent(parent: int) -> None:
+    """Ask the kernel to kill this process when ``parent`` ends (Linux); end now if it already has."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl here: the worker outlives a killed parent
+            pass
+    if os.getppid() != parent:  # the parent died before the request was made
+        os._exit(1)
+
+
+def _init(parent: int, nice: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by the parent while forking
+    _die_with_parent(parent)
     cv2.setNumThreads(1)
     if nice:
         try:
@@ -54,24 +84,50 @@ def _init(nice: int) -> None:
             pass
 
 
+@contextlib.contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT held back in the block (a worker forked meanwhile starts with it blocked, so it
+    ignores a Ctrl-C from its first instruction); one that came meanwhile is delivered after."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _stop(pool: ProcessPoolExecutor, kill: bool) -> None:
+    """Shut ``pool`` down; with ``kill``, its workers are killed first instead of finishing their items."""
+    if kill:
+        for p in list((getattr(pool, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                p.kill()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
     """A :class:`~concurrent.futures.ProcessPoolExecutor` of forked workers (one OpenCV thread
-    each), started, or ``None`` when :func:`can_fork` says no. Call inside
-    :func:`one_opencv_thread`. A worker that dies (a crash in a native library) breaks the
-    pool: its ``map`` raises :class:`~concurrent.futures.process.BrokenProcessPool` instead of
-    waiting forever.
+    each, ignoring SIGINT, killed with this process), started, or ``None`` when
+    :func:`can_fork` says no. Call inside :func:`one_opencv_thread`. A worker that dies (a
+    crash in a native library) breaks the pool: its ``map`` raises
+    :class:`~concurrent.futures.process.BrokenProcessPool` instead of waiting forever.
 
-    ``nice`` lowers the workers' scheduling priority: the parent's own work, when it is on
-    the critical path (``camchar calibrate`` loading SciPy while images are searched), then
-    gets a core to itself instead of a third of two."""
+    ``nice`` lowers the workers' scheduling priority, for when the parent's own work meanwhile
+    is on the critical path."""
     if not can_fork():
         return None
     ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_init,
-                             initargs=(nice,))
-    with warnings.catch_warnings():
-        # Python counts native threads too (OpenBLAS's, which it stops itself before a fork)
-        warnings.filterwarnings("ignore", message=r"This process .* is multi-threaded", category=DeprecationWarning)
-        ex.submit(int).result()  # with fork, the first task starts every worker, before any thread
+                             initargs=(os.getpid(), nice))
+    try:
+        with _sigint_blocked(), warnings.catch_warnings():
+            # Python counts native threads too (OpenBLAS's, which it stops itself before a fork)
+            warnings.filterwarnings("ignore", message=r"This process .* is multi-threaded", category=DeprecationWarning)
+            ex.submit(int).result()  # with fork, the first task starts every worker, before any thread
+    except BaseException:
+        _stop(ex, kill=True)
+        raise
     return ex
 
 
@@ -90,9 +146,9 @@ def _run(i: int) -> Any:
 
 @contextlib.contextmanager
 def _task(fn: Callable, items: Sequence) -> Iterator[None]:
-    """``(fn, items)`` as the task forked workers inherit, one OpenCV thread meanwhile; the
-    previous task is put back after (a fork_map inside a worker's task leaves that worker's
-    own task in place)."""
+    """``(fn, items)`` as the task workers forked in the block inherit, OpenCV on one thread
+    meanwhile; the previous task is put back after (a fork_map inside a worker's task leaves
+    that worker's own task in place)."""
     global _TASK
     previous, _TASK = _TASK, (fn, items)
     try:
@@ -109,17 +165,102 @@ def _isolated(indices) -> dict:
         pool = fork_pool(1)
         if pool is None:  # cannot fork here any more: the caller's items stay undone
             break
+        ok = False
         try:
             out[i] = pool.submit(_run, i).result()
+            ok = True
         except BrokenProcessPool:
             out[i] = WorkerDied(f"the worker process died on item {i} (twice)")
+            ok = True
         finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+            _stop(pool, kill=not ok)
     return out
 
 
+def _forked(fn: Callable, items: list, workers: int, meanwhile, nice: int) -> Iterator:
+    """Generator behind :func:`fork_imap` with worker processes; its first ``next`` starts them."""
+    with _task(fn, items):
+        pool = fork_pool(workers, nice)
+    if pool is None:  # a thread started in between: here, one after the other
+        if meanwhile is not None:
+            meanwhile()
+        yield None
+        yield from (fn(x) for x in items)
+        return
+    finished, lost_from = False, len(items)
+    out: dict = {}
+    try:
+        pending = [pool.submit(_run, i) for i in range(len(items))]
+        if meanwhile is not None:
+            meanwhile()
+        yield None
+        for i, f in enumerate(pending):
+            try:
+                r = f.result()
+            except BrokenProcessPool:
+                lost_from = i
+                break
+            yield r
+        # results that arrived before the pool broke are kept
+        out = {j: f.result() for j, f in enumerate(pending[lost_from:], lost_from)
+               if f.done() and not f.cancelled() and f.exception() is None}
+        finished = True
+    finally:
+        _stop(pool, kill=not finished)
+    lost = [j for j in range(lost_from, len(items)) if j not in out]
+    if lost:
+        with _task(fn, items):
+            out.update(_isolated(lost))
+    # where forking stopped being possible mid-way (_isolated could not fork), the rest is done here
+    for j in range(lost_from, len(items)):
+        yield out[j] if j in out else fn(items[j])
+
+
+def _threaded(fn: Callable, items: list, workers: int, meanwhile) -> Iterator:
+    """Generator behind :func:`fork_imap` with worker threads; its first ``next`` starts them."""
+    with one_opencv_thread(), ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(fn, x) for x in items]
+        try:
+            if meanwhile is not None:
+                meanwhile()
+            yield None
+            for f in futures:
+                yield f.result()
+        finally:
+            for f in futures:
+                f.cancel()
+
+
+def fork_imap(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
+              meanwhile: Callable[[], None] | None = None, nice: int = 0, threads: bool = False) -> Iterator:
+    """``fn(x) for x in items``, in order, computed in forked workers where that pays and is safe.
+
+    Like :func:`fork_map`, but the results come as they are ready (for a progress display).
+    The workers are started, and ``meanwhile`` has run, when this returns: a thread the
+    caller starts afterwards (a progress bar's) does not stop them forking. ``nice`` lowers
+    the workers' priority (see :func:`fork_pool`). ``threads``: where forking is not safe,
+    worker threads instead of serial work (for work that releases the interpreter lock, as
+    OpenCV's does; OpenCV then runs each call on one thread).
+
+    Closing the iterator early (or an exception in this process, a Ctrl-C) kills the workers.
+    """
+    items = list(items)
+    if workers < 2 or len(items) < 2:
+        gen = None
+    elif can_fork():
+        gen = _forked(fn, items, min(workers, len(items)), meanwhile, nice)
+    else:
+        gen = _threaded(fn, items, min(workers, len(items)), meanwhile) if threads else None
+    if gen is None:
+        if meanwhile is not None:
+            meanwhile()
+        return (fn(x) for x in items)
+    next(gen)  # start the workers and run meanwhile now
+    return gen
+
+
 def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
-             meanwhile: Callable[[], None] | None = None) -> list:
+             meanwhile: Callable[[], None] | None = None, nice: int = 0) -> list:
     """``[fn(x) for x in items]``, computed in forked workers where that pays and is safe, in order.
 
     ``fn`` may be any callable (a closure too): the workers inherit it with the process, and
@@ -129,32 +270,10 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence, workers: int = 2,
     forking is not safe (see :func:`can_fork`). A worker that dies takes its pool down: the
     items left unfinished are then tried again one by one, each in a process of its own, and an
     item whose process dies again gives a :class:`WorkerDied` in its place (not retried in this
-    process, which it would take down too).
+    process, which it would take down too). An exception raised by ``fn`` in a worker is raised
+    here (the other workers are stopped).
     """
-    items = list(items)
-    if workers < 2 or len(items) < 2 or not can_fork():
-        if meanwhile is not None:
-            meanwhile()
-        return [fn(x) for x in items]
-    with _task(fn, items):
-        pool = fork_pool(min(workers, len(items)))
-        out: dict = {}
-        try:
-            pending = [pool.submit(_run, i) for i in range(len(items))]
-            if meanwhile is not None:
-                meanwhile()
-            for i, f in enumerate(pending):
-                try:
-                    out[i] = f.result()
-                except BrokenProcessPool:
-                    pass
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-        lost = [i for i in range(len(items)) if i not in out]
-        if lost:
-            out.update(_isolated(lost))
-    # where forking stopped being possible mid-way (_isolated could not fork), the rest is done here
-    return [out[i] if i in out else fn(items[i]) for i in range(len(items))]
+    return list(fork_imap(fn, items, workers, meanwhile, nice))
 
 
 def run_isolated(fn: Callable[[Any], Any], items: Sequence) -> list | None:

@@ -76,16 +76,63 @@ def test_cli_on_csv_writes_calibration_and_model_files(tmp_path, data):
     assert r3.exit_code == 0, r3.output
 
 
-def test_an_existing_model_file_stops_the_run_before_anything_is_written(tmp_path, data):
-    # the models' files are written where each model is fitted, so every target is checked first
+def test_a_folder_holding_other_files_is_never_replaced(tmp_path, data):
+    # the results folder is replaced whole: one holding a file camchar did not write is refused,
+    # --force or not, before anything is computed
     src = _csv(tmp_path / "pts.csv", data)
     out = tmp_path / "out"
     out.mkdir()
     (out / "poly3.imagecal.txt").write_text("mine\n")
-    r = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila,poly3", "--no-cv"])
-    assert r.exit_code == 2 and "poly3.imagecal.txt" in r.output and "--force" in r.output
+    for extra in ([], ["--force"]):
+        r = runner.invoke(app, ["calibrate", str(src), "--out", str(out), "--models", "heikkila,poly3", "--no-cv",
+                                *extra])
+        assert r.exit_code == 2, r.output
+        assert "poly3.imagecal.txt" in r.output and "did not write" in r.output and len(r.output.splitlines()) == 1
     assert sorted(p.name for p in out.iterdir()) == ["poly3.imagecal.txt"]
     assert (out / "poly3.imagecal.txt").read_text() == "mine\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "pts.csv"]  # no lock or staging left
+
+
+def _listed(out):
+    """The files calibration.json names (and itself, and the run marker)."""
+    d = json.loads((out / "calibration.json").read_text())
+    return {"calibration.json", ".camchar-run.json"} | {fn for m in d["models"].values() for fn in m["files"].values()}
+
+
+def test_force_replaces_the_folder_whole(tmp_path, data):
+    # a --force run with fewer models leaves none of the old run's files; a user's file added to
+    # a results folder makes it theirs (refused); an empty folder, or one of camchar's before run
+    # markers (calibration.json, no marker), is taken
+    src = _csv(tmp_path / "pts.csv", data)
+    out = tmp_path / "out"
+    args = ["calibrate", str(src), "--out", str(out), "--no-cv"]
+    assert runner.invoke(app, [*args, "--models", "heikkila,poly3"]).exit_code == 0
+    assert (out / "poly3.imagecal.txt").is_file() and {p.name for p in out.iterdir()} == _listed(out)
+    r = runner.invoke(app, [*args, "--models", "heikkila", "--force"])
+    assert r.exit_code == 0, r.output
+    assert {p.name for p in out.iterdir()} == _listed(out) and not (out / "poly3.imagecal.txt").exists()
+    (out / "notes.txt").write_text("mine")
+    r = runner.invoke(app, [*args, "--models", "heikkila", "--force"])
+    assert r.exit_code == 2 and "notes.txt" in r.output, r.output
+    (out / "notes.txt").unlink()
+    (out / ".camchar-run.json").unlink()  # as written before run markers
+    r = runner.invoke(app, [*args, "--models", "poly3", "--force"])
+    assert r.exit_code == 0, r.output
+    assert {p.name for p in out.iterdir()} == _listed(out) == {"calibration.json", ".camchar-run.json",
+                                                               "poly3.imagecal.txt"}
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    r = runner.invoke(app, ["calibrate", str(src), "--out", str(empty), "--no-cv", "--models", "heikkila"])
+    assert r.exit_code == 0 and (empty / "calibration.json").is_file(), r.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty", "out", "pts.csv"]
+
+
+@pytest.mark.parametrize("value", ["0", "-3"])
+def test_workers_below_one_is_a_usage_error(tmp_path, data, value):
+    src = _csv(tmp_path / "pts.csv", data)
+    r = runner.invoke(app, ["calibrate", str(src), "--out", str(tmp_path / "o"), "--workers", value])
+    assert r.exit_code == 2 and r.output == f"error: --workers must be at least 1, got {value}\n", r.output
+    assert not (tmp_path / "o").exists()
 
 
 def test_a_run_that_fails_midway_leaves_nothing(tmp_path, data, monkeypatch):

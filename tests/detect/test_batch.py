@@ -92,15 +92,25 @@ def test_parallel_equals_serial(tmp_path, small_views):
 
 
 _PROCESS_SCRIPT = """
-import sys, threading
-from camchar.detect.batch import detect_images
+import os, sys, threading
+import camchar.detect.batch as B
 from camchar.targets import Board
 board = Board("chessboard", 6, 4, 0.03)
-calls = []
-procs = detect_images([sys.argv[1]], board, workers=2, executor="process", on_submitted=lambda: calls.append(1))
-threads = detect_images([sys.argv[1]], board, workers=2)
-assert calls == [1], calls
-assert procs.meta["executor"] == "process" and threads.meta["executor"] == "thread", (procs.meta, threads.meta)
+real = B.detect_one
+def recording(*a, **k):
+    det = real(*a, **k)
+    det.meta["pid"], det.meta["thread"] = os.getpid(), threading.get_ident()
+    return det
+B.detect_one = recording
+procs = B.detect_images([sys.argv[1]], board, workers=2)
+ev = threading.Event()
+t = threading.Thread(target=ev.wait)
+t.start()   # another thread: no fork, threads instead
+threads = B.detect_images([sys.argv[1]], board, workers=2)
+ev.set(); t.join()
+me = os.getpid()
+assert all(v.meta["pid"] != me for v in procs.views), [v.meta for v in procs.views]
+assert all(v.meta["pid"] == me and v.meta["thread"] != threading.get_ident() for v in threads.views)
 assert [(v.image, v.status, v.reason) for v in procs.views] == [(v.image, v.status, v.reason) for v in threads.views]
 for a, b in zip(procs.views, threads.views):
     assert (a.pixels is None and b.pixels is None) or (a.pixels == b.pixels).all()
@@ -109,8 +119,8 @@ print(sum(v.status == "found" for v in procs.views), threading.active_count())
 
 
 def test_process_workers_equal_threads(tmp_path, small_views):
-    # forked workers (what the CLI uses) give the same views as threads, and the hook runs;
-    # in a fresh interpreter, since this one may have threads (no fork then, by design)
+    # forked workers (where no other thread runs) give the same views as threads (where one
+    # does); in a fresh interpreter, since this one may have threads (no fork then, by design)
     import subprocess
     import sys
 
@@ -135,7 +145,7 @@ def crashing(source, *a, **k):
         os.kill(os.getpid(), signal.SIGSEGV)   # a native crash in a worker
     return real(source, *a, **k)
 B.detect_one = crashing
-dets = B.detect_images([sys.argv[1]], Board("chessboard", 6, 4, 0.03), workers=2, executor="process")
+dets = B.detect_images([sys.argv[1]], Board("chessboard", 6, 4, 0.03), workers=2)
 print(sum(v.status == "found" for v in dets.views), len(dets.views))
 bad = [v for v in dets.views if v.status != "found"]
 print(len(bad), bad[0].image.endswith("v2.png"), bad[0].status, "worker process died" in bad[0].reason)
@@ -170,13 +180,18 @@ def test_a_dying_worker_does_not_hang_or_lose_images(tmp_path, small_views):
 def test_no_fork_beside_other_threads():
     import threading
 
-    from camchar.parallel import can_fork, fork_map, fork_pool
+    from camchar.parallel import can_fork, fork_imap, fork_map, fork_pool
 
     ev = threading.Event()
     t = threading.Thread(target=ev.wait)
     t.start()
     try:
-        assert not can_fork() and fork_pool(2) is None and fork_map(abs, [1, -2]) is None
+        # no fork beside a thread: the work is done here, or in threads where asked
+        assert not can_fork() and fork_pool(2) is None
+        me = threading.get_ident()
+        assert fork_map(lambda x: (abs(x), threading.get_ident()), [1, -2]) == [(1, me), (2, me)]
+        got = list(fork_imap(lambda x: (abs(x), threading.get_ident()), [1, -2, 3], 2, threads=True))
+        assert [v for v, _ in got] == [1, 2, 3] and me not in {i for _, i in got}
     finally:
         ev.set()
         t.join()

@@ -93,28 +93,13 @@ def __getattr__(name: str):
 
 
 def main() -> None:
-    """Console-script entry point.
-
-    Ends with ``os._exit`` after the exit handlers and a flush: the interpreter's own teardown
-    of NumPy, SciPy, OpenCV and mrcal takes about 0.15 s and writes nothing (every result is
-    already on disk, written atomically)."""
-    import atexit
+    """Console-script entry point (also ``python -m camchar``): runs the command named on the
+    command line and exits with its code; a Ctrl-C outside a command's own handling is one
+    line and exit code 130."""
     import sys
 
     try:
         build_app(_requested(sys.argv[1:]))()
-        code = 0
-    except SystemExit as e:
-        code = e.code
-    if code is None:
-        code = 0
-    elif not isinstance(code, int):
-        print(code, file=sys.stderr)
-        code = 1
-    atexit._run_exitfuncs()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):  # closed pipe: nothing more can be said
-            pass
-    os._exit(code)
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        sys.exit(130)

@@ -5,38 +5,22 @@ Examples::
     camchar calibrate shots/ --pattern chessboard --cols 9 --rows 6 --spacing 0.026 --out cal
     camchar calibrate cal/detections.json --out cal2 --models all --order 5
     camchar calibrate points.csv --image-size 768x576 --out cal3 --models heikkila,poly3
+
+The run itself (what runs in which process, the results folder) is :mod:`camchar.pipeline`'s:
+``--out`` gets the complete new results or keeps what it had (``--force`` replaces an earlier
+run's folder whole; a folder holding other files is never replaced), and a second run into
+the same ``--out`` meanwhile is refused.
 """
 
 from __future__ import annotations
 
-import glob
 from pathlib import Path
 from typing import List, Optional
 
 import typer
 
-from camchar.cli.common import EXIT_OK, EXIT_PARTIAL, console, handle_errors, info, print_json, state
+from camchar.cli.common import EXIT_OK, EXIT_PARTIAL, console, handle_errors, info, print_json, progress, state
 from camchar.errors import InputError
-from camchar.io.atomic import check_writable
-
-_IMAGE_EXT = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm"}
-
-
-def _image_paths(inputs: list[str]) -> list[Path]:
-    out = []
-    for s in inputs:
-        p = Path(s)
-        if p.is_dir():
-            out += sorted(q for q in p.iterdir() if q.suffix.lower() in _IMAGE_EXT)
-        elif any(c in s for c in "*?["):
-            out += sorted(Path(q) for q in glob.glob(s) if Path(q).suffix.lower() in _IMAGE_EXT)
-        elif p.is_file():
-            out.append(p)
-        else:
-            raise InputError("no such file or folder", s)
-    if not out:
-        raise InputError(f"no images found in {', '.join(inputs)}")
-    return out
 
 
 def _parse_size(s: str | None):
@@ -61,62 +45,6 @@ def _board(pattern, cols, rows, spacing, dot_diameter=None, marker_size=None, di
                  marker_size_m=marker_size, dictionary=dictionary or "DICT_6X6_250")
 
 
-def _load(inputs, board, image_size, workers):
-    """(CalibData, rejected views, DetectionSet or None)."""
-    if len(inputs) == 1 and inputs[0].lower().endswith(".json"):
-        from camchar.calib.inputs import from_detections
-        from camchar.detect import load_detections
-
-        dets = load_detections(inputs[0])
-        if board is not None:
-            b = dets.board
-            if (b.pattern, b.cols, b.rows) != (board.pattern, board.cols, board.rows):
-                raise InputError(f"the detections are of a {b.cols}x{b.rows} {b.pattern} board, not the "
-                                 f"{board.cols}x{board.rows} {board.pattern} given on the command line", inputs[0])
-            if abs(b.spacing_m - board.spacing_m) > 1e-9:
-                raise InputError(f"the detections file says spacing {b.spacing_m} m, the command line "
-                                 f"{board.spacing_m} m", inputs[0])
-        data, rejected = from_detections(dets, inputs[0])
-        return data, rejected, dets
-    if len(inputs) == 1 and inputs[0].lower().endswith(".csv"):
-        from camchar.calib.inputs import read_control_points
-
-        data = read_control_points(inputs[0], image_size)
-        if board is not None:
-            data.meta["board"] = board
-        return data, [], None
-    if board is None:
-        raise InputError("images need the board: --pattern, --cols, --rows, --spacing")
-    paths = _image_paths(inputs)
-    try:
-        from camchar.detect import detect_images
-    except ImportError:
-        raise InputError("image detection is not available in this build; run 'camchar detect' or pass a "
-                         "detections .json") from None
-    from camchar.cli.common import progress
-
-    # worker processes search the images while this process loads the fitting modules (SciPy)
-    dets = detect_images(paths, board, workers=workers, executor="process", on_submitted=_import_fitting,
-                         progress=lambda it: progress(it, total=len(paths), description="detecting"))
-    from camchar.calib.inputs import from_detections  # after detection: it needs SciPy (loading meanwhile)
-
-    data, rejected = from_detections(dets, str(inputs[0]))
-    data.meta["source"] = ", ".join(inputs)
-    return data, rejected, dets
-
-
-def _import_fitting() -> None:
-    """Load what the fits and the exports need (about 0.35 s of imports) while detection runs
-    elsewhere: the fit workers forked later inherit it all."""
-    try:
-        import camchar.calib.calibrate  # noqa: F401
-        import camchar.calib.export  # noqa: F401
-        import camchar.calib.formats  # noqa: F401
-        import mrcal  # noqa: F401 - writes the .cameramodel files
-    except Exception:  # noqa: BLE001 - the main thread's own import (or the export) reports it
-        pass
-
-
 def register(app: typer.Typer) -> None:
     @app.command("calibrate")
     @handle_errors
@@ -138,67 +66,31 @@ def register(app: typer.Typer) -> None:
         image_size: Optional[str] = typer.Option(None, "--image-size", help="WIDTHxHEIGHT (control-point CSV)."),
         no_cv: bool = typer.Option(False, "--no-cv", help="Skip leave-views-out cross-validation."),
         workers: int = typer.Option(2, help="Worker processes for detection and for the fits."),
-        force: bool = typer.Option(False, "--force", help="Overwrite existing results."),
+        force: bool = typer.Option(False, "--force", help="Replace the results of an earlier run in --out."),
         json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
     ) -> None:
         """Calibrate a camera: every requested model, with uncertainties, diagnostics and export files."""
         from camchar.calib.names import parse_models
 
+        if workers < 1:
+            raise InputError(f"--workers must be at least 1, got {workers}")
         names = parse_models(models, order)
         board = _board(pattern, cols, rows, spacing, dot_diameter, marker_size, dictionary)
-        cal_path, det_path = out / "calibration.json", out / "detections.json"
-        from camchar.calib.export import export_targets
+        from camchar.pipeline import run_calibration
 
-        # every file this run may write is checked before any is written
-        targets = [cal_path, det_path] + [out / fn for fn in export_targets(names)]
-        for path in targets:
-            check_writable(path, force)
-        new = [p for p in targets if not p.exists()]  # removed again if the run fails
-        new_dir = not out.exists()
-        data, rejected, dets = _load(inputs, board, _parse_size(image_size), workers)
-        from camchar.calib.calibrate import assemble, fit_model, prepare
-        from camchar.calib.export import export_fit
-        from camchar.detect import save_detections
-        from camchar.parallel import fork_map
-
-        def fit_and_export(name):  # in a worker: fit one model, then write its files
-            fr, warning = fit_model(prep, name)
-            if fr is None:
-                return fr, warning
-            out.mkdir(parents=True, exist_ok=True)
-            fr.extra["export_errors"] = export_fit(fr, out)[1]
-            return fr, warning
-
-        def save_dets():
-            if dets is not None:
-                out.mkdir(parents=True, exist_ok=True)
-                save_detections(det_path, dets, force=True)
-
-        try:
-            prep = prepare(data, names, rejected=rejected, cross_validate=not no_cv,
-                           n_views_total=(len(dets.views) if dets is not None else None))
-            res = assemble(prep, dict(zip(prep.models, fork_map(fit_and_export, prep.models, workers, save_dets))))
-            for fr in res.fits.values():
-                res.warnings.extend(fr.extra.pop("export_errors", []))
-            files = {n: dict(fr.files) for n, fr in res.fits.items()}
-            res.save(cal_path, force=True)
-        except BaseException:
-            # a run that fails (or is interrupted) leaves no part of its results
-            for p in new:
-                p.unlink(missing_ok=True)
-            if new_dir and out.is_dir() and not any(out.iterdir()):
-                out.rmdir()
-            raise
-        partial = bool(res.data_summary["rejected"]) or len(res.fits) < len(names)
+        run = run_calibration(inputs, out, names, board=board, image_size=_parse_size(image_size),
+                              cross_validate=not no_cv, workers=workers, force=force,
+                              progress=lambda it, n: progress(it, total=n, description="detecting"))
+        res = run.result
         if json_out:
             print_json({"out": str(out), "recommended": res.recommended, "comparison": res.comparison,
-                        "data": {k: v for k, v in res.data_summary.items()}, "warnings": res.warnings,
-                        "files": files,
+                        "data": dict(res.data_summary), "warnings": res.warnings,
+                        "files": {n: dict(fr.files) for n, fr in res.fits.items()},
                         "imagecal_approximation": {n: f.imagecal_approximation for n, f in res.fits.items()
                                                    if f.imagecal_approximation}})
         else:
             _print_summary(res, out)
-        raise typer.Exit(EXIT_PARTIAL if partial else EXIT_OK)
+        raise typer.Exit(EXIT_PARTIAL if run.partial else EXIT_OK)
 
 
 def _print_summary(res, out: Path) -> None:

@@ -10,13 +10,13 @@ and video frames (``collect_video_frames`` / ``"clip.mp4#frame=120"``), and retu
 * ``wrong-size`` - readable, but not the size of the majority of readable images (all views
   of one calibration must come from one camera mode); ties go to the size seen first.
 
-The batch never stops at a bad image. Images are processed by a pool of ``workers``
-threads, each reading and detecting its own files; OpenCV releases the GIL and its own
-threading is set to one thread per call meanwhile, so two workers use two cores (nothing
-to start or pickle, and no ``__main__`` guard needed in scripts). ``executor="process"``
-forks worker processes instead (where it is safe, see :mod:`camchar.parallel`): the
-caller's own thread then runs beside them without sharing their interpreter lock, which is how ``camchar
-calibrate`` loads its fitting modules while the images are searched (``on_submitted``).
+The batch never stops at a bad image. Images are read and searched by ``workers`` forked
+worker processes where that is safe (see :mod:`camchar.parallel`; nothing to pickle but the
+results, and no ``__main__`` guard needed in scripts), else by as many threads (OpenCV
+releases the interpreter lock, and runs each call on one thread meanwhile). Frames of a video
+are read once, in order, and searched by threads. The pieces - :func:`expand_inputs`,
+:func:`detect_one` per view, :func:`detection_set` for the batch - are public, for a caller
+that schedules the work itself (:mod:`camchar.pipeline`).
 
 Examples
 --------
@@ -32,12 +32,12 @@ Examples
 from __future__ import annotations
 
 import contextlib
+import functools
 import glob
 import os
 import re
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
@@ -47,11 +47,11 @@ import numpy as np
 from camchar.detect.board import detect_board
 from camchar.detect.result import Detection, DetectionSet
 from camchar.errors import InputError
-from camchar.parallel import WorkerDied, fork_pool, one_opencv_thread, run_isolated
+from camchar.parallel import WorkerDied, fork_imap, one_opencv_thread
 from camchar.targets import Board
 
-__all__ = ["IMAGE_SUFFIXES", "expand_inputs", "read_image", "detect_one", "detect_images", "collect_video_frames",
-           "VIDEO_FRAME_RE"]
+__all__ = ["IMAGE_SUFFIXES", "expand_inputs", "read_image", "detect_one", "detect_images", "detection_set",
+           "collect_video_frames", "VIDEO_FRAME_RE", "WORKER_DIED_REASON"]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm", ".pnm", ".webp")
 VIDEO_FRAME_RE = re.compile(r"^(?P<path>.+)#frame=(?P<frame>\d+)$")
@@ -196,10 +196,6 @@ def _video_frames(path: str, frames: Sequence[int]):
         cap.release()
 
 
-def _process_task(args) -> Detection:
-    return detect_one(*args)
-
-
 def _mark_sizes(views: list[Detection], expected: tuple[int, int] | None) -> tuple[int, int] | None:
     sizes = [v.image_size for v in views if v.status != "unreadable" and v.image_size is not None]
     if not sizes:
@@ -216,6 +212,69 @@ def _mark_sizes(views: list[Detection], expected: tuple[int, int] | None) -> tup
     return expected
 
 
+#: The reason given for a view whose detector's worker process died on it (twice).
+WORKER_DIED_REASON = ("the detector's worker process died on this image (a crash in OpenCV, or out of memory), "
+                      "also when tried again alone")
+
+
+def detection_set(board: Board, sources: Sequence[str], views: Sequence[Detection | WorkerDied],
+                  image_size: tuple[int, int] | None = None, meta: dict | None = None) -> DetectionSet:
+    """The :class:`DetectionSet` of one batch from each source's :func:`detect_one` outcome.
+
+    Parameters
+    ----------
+    board : Board
+    sources : sequence of str
+        The inputs, in order (as :func:`expand_inputs` gives them).
+    views : sequence of Detection or WorkerDied
+        One per source, in the same order; a :class:`~camchar.parallel.WorkerDied` (the
+        detector's worker process died on that image) becomes an ``unreadable`` view.
+    image_size : (int, int), optional
+        Expected ``(width, height)``; default: the most common size of the readable images.
+        Views of another size become ``wrong-size``.
+    meta : dict, optional
+        Kept in the set's ``meta`` (with ``inputs``, the number of sources).
+
+    Examples
+    --------
+    >>> a = Detection("a.png", "not-found", "no board", image_size=(640, 480))
+    >>> b = Detection("b.png", "not-found", "no board", image_size=(480, 640))
+    >>> s = detection_set(Board("chessboard", 9, 6, 0.026), ["a.png", "b.png", "c.png"], [a, b, WorkerDied()])
+    >>> [(v.status, v.reason[:19]) for v in s.views]
+    [('not-found', 'no board'), ('wrong-size', 'image is 480x640, t'), ('unreadable', "the detector's work")]
+    """
+    out = [Detection(src, "unreadable", WORKER_DIED_REASON) if isinstance(v, WorkerDied) else v
+           for src, v in zip(sources, views, strict=True)]
+    size = _mark_sizes(out, image_size)
+    usable = {v.image_size for v in out if v.usable}
+    return DetectionSet(board, out, image_size=size if usable else None,
+                        meta={"inputs": len(sources), **(meta or {})})
+
+
+def _detect_video(path: str, sources: list[str], items: list[tuple[int, int]], board: Board, workers: int,
+                  options: dict | None):
+    """``(index, Detection)`` of one video's frames ``items`` (``(index, frame)``), the video
+    read once, in order; the frames detected in ``workers`` threads (OpenCV releases the
+    interpreter lock)."""
+    frames = {f: k for k, f in items}
+    with contextlib.ExitStack() as stack:
+        pool = None
+        if workers > 1:
+            stack.enter_context(one_opencv_thread())
+            pool = stack.enter_context(ThreadPoolExecutor(max_workers=workers))
+        futs = []
+        for f, frame in _video_frames(path, list(frames)):
+            k = frames.pop(f)
+            if pool is None:
+                yield k, detect_one(sources[k], board, frame, options)
+            else:
+                futs.append((k, pool.submit(detect_one, sources[k], board, frame, options)))
+        for k, fut in futs:
+            yield k, fut.result()
+    for f, k in frames.items():  # past the end of the video
+        yield k, Detection(sources[k], "unreadable", f"frame {f} cannot be read")
+
+
 def detect_images(
     inputs: Iterable[str | Path],
     board: Board,
@@ -223,8 +282,6 @@ def detect_images(
     image_size: tuple[int, int] | None = None,
     options: dict | None = None,
     progress: Callable[[Iterable], Iterable] | None = None,
-    executor: str = "thread",
-    on_submitted: Callable[[], None] | None = None,
 ) -> DetectionSet:
     """Detect ``board`` in every input image, in parallel.
 
@@ -234,19 +291,14 @@ def detect_images(
         Files, folders, glob patterns, or ``"video.mp4#frame=N"`` names.
     board : Board
     workers : int
-        Worker threads (1 = serial, OpenCV's own threading left as it is). Batches smaller
-        than ``2 * workers`` run serially.
+        Worker processes (forked where that is safe, see :mod:`camchar.parallel`; threads
+        elsewhere). 1: serial, OpenCV's own threading left as it is.
     image_size : (int, int), optional
         Expected ``(width, height)``; default: the most common size of the readable images.
     options : dict, optional
         Passed to the pattern's detector (e.g. ``{"refine": None}``).
     progress : callable, optional
         Wraps the iterator of finished views (a progress bar).
-    executor : {"thread", "process"}
-        Worker threads, or forked worker processes (threads where the platform cannot fork
-        or where other threads already run in this process).
-    on_submitted : callable, optional
-        Called once the images are handed to the workers, in the caller's thread, while they work.
 
     Returns
     -------
@@ -254,88 +306,26 @@ def detect_images(
         One view per input, in input order.
     """
     sources = expand_inputs(inputs)
-    video = {}
+    video: dict[str, list[tuple[int, int]]] = {}
     for k, s in enumerate(sources):
         m = VIDEO_FRAME_RE.match(s)
         if m and not Path(s).exists():
             video.setdefault(m["path"], []).append((k, int(m["frame"])))
     in_video = {k for lst in video.values() for k, _ in lst}
     files = [k for k in range(len(sources)) if k not in in_video]
-    views: list[Detection | None] = [None] * len(sources)
-    total = len(sources)
-    use_pool = workers > 1 and total >= 2 * workers
-    # One OpenCV thread per call while the batch's own workers share the cores (and none
-    # running when worker processes fork); the pools start before a progress display starts
-    # its thread.
-    one_thread = one_opencv_thread() if use_pool else contextlib.nullcontext()
-    one_thread.__enter__()
-    try:
-        procs = (fork_pool(workers, nice=5 if on_submitted else 0) if use_pool and executor == "process" and files
-                 else None)
-        pool = ThreadPoolExecutor(max_workers=workers) if use_pool and (procs is None or video) else None
-    except BaseException:
-        one_thread.__exit__(None, None, None)
-        raise
+    views: list = [None] * len(sources)
+    found = fork_imap(functools.partial(detect_one, board=board, options=options), [sources[k] for k in files],
+                      workers, threads=True)
 
     def finished():
-        # video frames: read once, in order, detected here or in the thread pool
-        if procs is not None:
-            it = procs.map(_process_task, [(sources[k], board, None, options) for k in files])
-        elif pool is not None:
-            it = pool.map(lambda k: detect_one(sources[k], board, options=options), files)
-        else:
-            it = (detect_one(sources[k], board, options=options) for k in files)
-        if on_submitted is not None:
-            on_submitted()
-        done = 0
-        try:
-            for k, det in zip(files, it):
+        for k, det in zip(files, found):
+            views[k] = det
+            yield det
+        for path, items in video.items():
+            for k, det in _detect_video(path, sources, items, board, workers, options):
                 views[k] = det
-                done += 1
                 yield det
-        except BrokenProcessPool:
-            # A worker process died (a crash in a native library, or out of memory): the rest
-            # one by one, each in a process of its own, so an image that crashes the detector
-            # again is reported instead of taking this process down; here where forking is
-            # not safe any more (a progress display's thread).
-            procs.shutdown(wait=True, cancel_futures=True)
-            rest = files[done:]
-            again = run_isolated(lambda k: detect_one(sources[k], board, options=options), rest)
-            for k, det in zip(rest, again or [None] * len(rest)):
-                if isinstance(det, WorkerDied):
-                    det = Detection(sources[k], "unreadable", "the detector's worker process died on this image "
-                                    "(a crash in OpenCV, or out of memory), also when tried again alone")
-                views[k] = det if det is not None else detect_one(sources[k], board, options=options)
-                yield views[k]
-        for vpath, items in video.items():
-            frames = {f: k for k, f in items}
-            futs = []
-            for f, frame in _video_frames(vpath, list(frames)):
-                k = frames.pop(f)
-                if pool is not None:
-                    futs.append((k, pool.submit(detect_one, sources[k], board, frame, options)))
-                else:
-                    views[k] = detect_one(sources[k], board, frame, options)
-                    yield views[k]
-            for k, fut in futs:
-                views[k] = fut.result()
-                yield views[k]
-            for f, k in frames.items():  # past the end of the video
-                views[k] = Detection(sources[k], "unreadable", f"frame {f} cannot be read")
-                yield views[k]
 
-    try:
-        it = finished()
-        for _ in (progress(it) if progress else it):
-            pass
-    finally:
-        for p in (pool, procs):
-            if p is not None:
-                p.shutdown(cancel_futures=True)
-        one_thread.__exit__(None, None, None)
-    out = [v for v in views if v is not None]
-    size = _mark_sizes(out, image_size)
-    usable = {v.image_size for v in out if v.usable}
-    return DetectionSet(board, out, image_size=size if usable else None,
-                        meta={"inputs": len(sources), "workers": workers,
-                              "executor": "process" if procs is not None else "thread" if pool is not None else "serial"})
+    for _ in (progress(finished()) if progress else finished()):
+        pass
+    return detection_set(board, sources, views, image_size, meta={"workers": workers})
