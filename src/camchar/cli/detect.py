@@ -78,8 +78,7 @@ def detect(
     def bar(it, what="detecting"):
         return progress(it, total=len(inputs), description=what)
 
-    dets = detect_images(inputs, board, workers=workers, image_size=size, options=options, progress=bar,
-                         executor="process")
+    dets = detect_images(inputs, board, workers=workers, image_size=size, options=options, progress=bar)
     counts = dets.counts()
     usable = dets.usable
     if out is not None and usable:
