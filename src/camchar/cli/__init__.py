@@ -95,7 +95,13 @@ def __getattr__(name: str):
 def main() -> None:
     """Console-script entry point (also ``python -m camchar``): runs the command named on the
     command line and exits with its code; a Ctrl-C outside a command's own handling is one
-    line and exit code 130."""
+    line and exit code 130.
+
+    When the command is done, the objects alive then (the modules of NumPy, SciPy, OpenCV,
+    mrcal, and the results) are moved out of the garbage collector's view (``gc.freeze``):
+    they live to the end anyway, and the interpreter's exit would otherwise scan them all in
+    each of its collections. Exit handlers, stream flushes and finalizers run as usual."""
+    import gc
     import sys
 
     try:
@@ -103,3 +109,5 @@ def main() -> None:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         sys.exit(130)
+    finally:
+        gc.freeze()
