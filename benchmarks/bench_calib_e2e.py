@@ -5,14 +5,16 @@ Target (issue 3): camchar with three or more models in at most 0.7x the OpenCV s
 time on 2 cores (parallel detection must pay for the extra models). Both run the same way, as
 a fresh Python process started from here (interpreter start and imports count for both), in
 alternating rounds; the medians are compared (a shared machine's timings vary by 20 %).
-Then the library pipeline is timed stage by stage, to show where camchar's time goes.
+Then the library pipeline (:mod:`camchar.pipeline`) is timed stage by stage, to show where
+camchar's time goes.
 Rendering the images is not timed.
 
 What bounds camchar's time (2 cores): the interpreter with typer, rich and NumPy (0.12-0.17 s,
 as the script's NumPy and OpenCV), then SciPy's optimize package for the fits (0.35 s of
 imports, loaded while worker processes search the images: about 0.45 s of detection work),
 Heikkilä's fit and the outlier screening (0.1 s, the other fits wait for it), the other fits,
-each followed by its model's files, in worker processes, and calibration.json (0.04 s).
+each followed by its model's files, in worker processes, calibration.json (0.04 s) and the
+results folder swapped into place.
 
     .venv/bin/python benchmarks/bench_calib_e2e.py [--quick] [--rounds N] [--keep DIR]
 """
@@ -81,38 +83,23 @@ def camchar_cmd(folder: Path, out: Path, extra=()):
             "--spacing", "0.026", "--out", str(out), "--models", MODELS, "--force", *extra]
 
 
-def library_stages(paths, out: Path):
-    """The CLI's pipeline as library calls (two worker processes, as the CLI), timed per stage."""
-    from camchar.calib.calibrate import assemble, fit_model, prepare
-    from camchar.calib.export import export_fit
-    from camchar.parallel import fork_map
-    from camchar.calib.inputs import from_detections
+def library_stages(folder: Path, out: Path):
+    """The CLI's run as one library call (:func:`camchar.pipeline.run_calibration`, two
+    worker processes, as the CLI), with the time of each of its stages."""
     from camchar.calib.names import parse_models
-    from camchar.detect import detect_images, save_detections
+    from camchar.pipeline import run_calibration
 
-    t, t0 = {}, time.perf_counter()
-    dets = detect_images(paths, BOARD, workers=2, executor="process")
-    t["detect (2 worker processes)"] = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    data, rejected = from_detections(dets, str(paths[0].parent))
-    prep = prepare(data, parse_models(MODELS), rejected=rejected, n_views_total=len(dets.views))
-
-    def fit_and_export(name):
-        fr, warning = fit_model(prep, name)
-        if fr is not None:
-            export_fit(fr, out)
-        return fr, warning
-
-    got = fork_map(fit_and_export, prep.models, 2,
-                   lambda: save_detections(out / "detections.json", dets, force=True))
-    res = assemble(prep, dict(zip(prep.models, got)))
-    t["fits + diagnostics + cross-validation + model files (2 worker processes)"] = time.perf_counter() - t1
-    t2 = time.perf_counter()
-    res.save(out / "calibration.json", force=True)
-    t["calibration.json"] = time.perf_counter() - t2
-    for name, fr in res.fits.items():
+    t0 = time.perf_counter()
+    run = run_calibration([str(folder)], out, parse_models(MODELS), board=BOARD, workers=2, force=True)
+    total = time.perf_counter() - t0
+    names = {"inputs": "detect (2 worker processes; the fitting modules already loaded here)",
+             "prepare": "Heikkila's fit + outlier screening", "fits":
+             "other fits + diagnostics + cross-validation + model files (2 worker processes)",
+             "save": "calibration.json", "commit": "results folder swapped into place"}
+    t = {names.get(k, k): v for k, v in run.timings_s.items()}
+    for name, fr in run.result.fits.items():
         t[f"  {name} fit (its worker's time)"] = fr.fit_time_s
-    return res, dets, t
+    return run.result, run.detections, t, total
 
 
 def main():
@@ -153,10 +140,9 @@ def main():
                                           f"{'OK' if med[k] <= 0.7 * med['opencv'] else 'MISSED'}")
         print(f"   {k:34s} median {med[k]:.2f} s, min {min(v):.2f} s over {len(v)} runs{ratio}")
 
-    res, dets, parts = library_stages(paths, base / "lib")
-    print(f"== camchar library pipeline, models {MODELS} (in this process, imports already paid): "
-          f"{sum(v for k, v in parts.items() if not k.startswith('  ')):.2f} s; "
-          f"{res.data_summary['n_views_used']} views of {len(dets.views)}")
+    res, dets, parts, total = library_stages(folder, base / "lib")
+    print(f"== camchar.pipeline.run_calibration, models {MODELS} (in this process, imports already paid): "
+          f"{total:.2f} s; {res.data_summary['n_views_used']} views of {len(dets.views)}")
     for k, v in parts.items():
         print(f"    {k}: {v:.2f} s")
     for name in ("heikkila", "opencv5"):

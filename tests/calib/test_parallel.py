@@ -1,8 +1,15 @@
-"""Fits and exports in forked workers give what the serial path gives (run in a fresh
-interpreter: a test process may have threads, and then camchar does not fork, by design)."""
+"""Fits and exports in forked workers give what the serial path gives, and the workers stop
+with their parent (run in a fresh interpreter: a test process may have threads, and then
+camchar does not fork, by design)."""
 
+import os
+import signal
 import subprocess
 import sys
+import time
+from pathlib import Path
+
+import pytest
 
 SCRIPT = r"""
 import sys, tempfile, pathlib, threading
@@ -56,3 +63,88 @@ def test_forked_fits_and_exports_equal_serial():
     r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.split() == ["ok", "4"]
+
+
+_LONG = r"""
+import os, sys, time
+from pathlib import Path
+from camchar.parallel import fork_imap, fork_map
+d = Path(sys.argv[1])
+def slow(x):
+    (d / f"{x}.{os.getpid()}").write_text("")
+    if x != 3:   # item 3's worker then waits for work, idle
+        time.sleep(60)
+if sys.argv[2] == "error":   # an exception in a worker reaches here; the other worker is stopped
+    def f(x):
+        if x == 1:
+            time.sleep(0.3)
+            raise ValueError("bad item")
+        slow(x)
+    try:
+        fork_map(f, [1, 2], 2)
+    except ValueError as e:
+        print("raised", e)
+    sys.exit(0)
+if sys.argv[2] == "close":   # leaving the results early stops the workers
+    it = fork_imap(slow, [1, 2], 2)
+    while len(list(d.iterdir())) < 2:
+        time.sleep(0.01)
+    it.close()
+    print("closed")
+    sys.exit(0)
+try:
+    fork_map(slow, [1, 2, 3], 3)
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+
+
+def _pids(d):
+    return [int(p.name.split(".")[1]) for p in d.iterdir()]
+
+
+def _alive(pid):
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+def _wait(pred, timeout=10.0):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if pred():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG and /proc are Linux's")
+@pytest.mark.parametrize("how", ["SIGKILL parent", "SIGINT group", "error", "close"])
+def test_workers_stop_with_their_parent(tmp_path, how):
+    # killed with it (even by SIGKILL); a Ctrl-C (SIGINT to the whole group) is the parent's
+    # alone: the workers ignore it and the parent stops them at once, no worker traceback
+    p = subprocess.Popen([sys.executable, "-c", _LONG, str(tmp_path), how.split()[0]], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        n = {"error": 1, "close": 2}.get(how, 3)
+        assert _wait(lambda: len(list(tmp_path.iterdir())) >= n, 60)
+        workers = _pids(tmp_path)
+        t0 = time.monotonic()
+        if how == "SIGKILL parent":
+            p.send_signal(signal.SIGKILL)
+        elif how == "SIGINT group":
+            for w in workers:  # the workers alone: ignored
+                os.kill(w, signal.SIGINT)
+            time.sleep(0.5)
+            assert all(_alive(w) for w in workers) and p.poll() is None
+            os.killpg(p.pid, signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        assert time.monotonic() - t0 < 20  # not after the workers' 60 s
+        assert _wait(lambda: not any(_alive(w) for w in workers)), workers
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert "Traceback" not in err, err
+    expected = {"SIGKILL parent": "", "SIGINT group": "interrupted", "error": "raised bad item", "close": "closed"}
+    assert out.strip() == expected[how] and p.returncode == (-9 if how == "SIGKILL parent" else 0), (out, err)

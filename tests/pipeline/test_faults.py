@@ -93,8 +93,8 @@ def test_a_fault_leaves_old_or_new_results_whole(case, tmp_path, inputs, old_res
     before = OLD if with_old else None
     assert got == before or (got is not None and got[1] == NEW[1] and (src == "images" or got == NEW)), got
     if sig == signal.SIGINT:
-        if p.returncode == 130:
-            assert stderr == "error: interrupted\n" and got == before
+        if p.returncode == 130:  # (at the commit, the new results may be in place already)
+            assert stderr == "error: interrupted\n" and (got == before or stage == "commit")
         else:  # the run had finished when the signal came
             assert p.returncode in (0, 1) and got != before, (p.returncode, stderr)
         assert sorted(x.name for x in tmp_path.iterdir()) == (["cal"] if got else [])  # cleaned up by itself

@@ -27,6 +27,8 @@ _LAZY = {
     "detect_board": "camchar.detect.board",
     "DETECTORS": "camchar.detect.board",
     "detect_images": "camchar.detect.batch",
+    "detect_one": "camchar.detect.batch",
+    "detection_set": "camchar.detect.batch",
     "expand_inputs": "camchar.detect.batch",
     "collect_video_frames": "camchar.detect.batch",
     "read_image": "camchar.detect.batch",

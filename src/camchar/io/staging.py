@@ -131,6 +131,8 @@ def output_lock(out: str | Path, shown: str | Path | None = None) -> Iterator[Pa
     ------
     OutputLocked
         Another process holds it.
+    InputError
+        The lock file cannot be made (a folder that cannot be written).
     """
     out = Path(out)
     shown = out if shown is None else shown
@@ -139,7 +141,10 @@ def output_lock(out: str | Path, shown: str | Path | None = None) -> Iterator[Pa
         yield path
         return
     for _ in range(20):
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+        except OSError as e:
+            raise InputError(f"cannot write beside this folder: {path.name}: {e.strerror}", shown) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
