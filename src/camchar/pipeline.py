@@ -240,7 +240,8 @@ def run_calibration(inputs: Sequence[str], out: str | Path, models: Sequence[str
         res = fit_and_export(prep, stage, workers, meanwhile=save_detections)
         t3 = time.perf_counter()
         res.save(stage / CALIBRATION_FILE, force=True)
-        _prune(stage, {CALIBRATION_FILE, DETECTIONS_FILE} | {fn for fr in res.fits.values() for fn in fr.files.values()})
+        written = {fn for fr in res.fits.values() for fn in fr.files.values()}
+        _prune(stage, {CALIBRATION_FILE, DETECTIONS_FILE} | written)
         t4 = time.perf_counter()
     t.update({"inputs": t1 - t0, "prepare": t2 - t1, "fits": t3 - t2, "save": t4 - t3,
               "commit": time.perf_counter() - t4})
