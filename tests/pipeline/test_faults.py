@@ -9,6 +9,7 @@ The moment of each signal is taken from what the run has put in its staging fold
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -82,7 +83,8 @@ def test_a_fault_leaves_old_or_new_results_whole(case, tmp_path, inputs, old_res
                   "--force", *board)
     try:
         cli.wait_for(lambda: _reached(out, stage) or p.poll() is not None)
-        (os.killpg if group else os.kill)(p.pid, sig)
+        with contextlib.suppress(ProcessLookupError):  # (the run may have ended just now)
+            (os.killpg if group else os.kill)(p.pid, sig)
         stdout, stderr = p.communicate(timeout=60)
     finally:
         if p.poll() is None:
@@ -91,6 +93,7 @@ def test_a_fault_leaves_old_or_new_results_whole(case, tmp_path, inputs, old_res
     cli.wait_for(lambda: not cli.live_in_group(p.pid), timeout=10)  # no worker left running
     got = cli.whole_results(out)
     before = OLD if with_old else None
+    print(f"{case}: exit {p.returncode}, results {'old' if got == OLD else 'none' if got is None else 'new'}")
     assert got == before or (got is not None and got[1] == NEW[1] and (src == "images" or got == NEW)), got
     if sig == signal.SIGINT:
         if p.returncode == 130:  # (at the commit, the new results may be in place already)
@@ -99,7 +102,7 @@ def test_a_fault_leaves_old_or_new_results_whole(case, tmp_path, inputs, old_res
             assert p.returncode in (0, 1) and got != before, (p.returncode, stderr)
         assert sorted(x.name for x in tmp_path.iterdir()) == (["cal"] if got else [])  # cleaned up by itself
     else:
-        assert p.returncode == -signal.SIGKILL
+        assert p.returncode == -signal.SIGKILL or p.returncode in (0, 1) and got not in (before, None), p.returncode
     # the next run removes what the killed one left, and works
     r = cli.run("--quiet", "calibrate", inputs["old"], "--out", out, "--models", "heikkila", "--no-cv", "--force")
     assert r.returncode == 0, r.stderr
