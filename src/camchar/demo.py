@@ -218,7 +218,7 @@ def run_demo(out_dir: str | Path, force: bool = False, quick: bool = False, seed
         "schema": "camchar.skipped/1",
         "skipped": [{"part": f"demo step {s.part}", "reason": s.reason} for s in outcome.skipped]})
     t0 = time.perf_counter()
-    rep = build_report(out, out / "report.pdf", title="camchar demo: synthetic eyecam", force=True)
+    rep = build_report(out, out / "report.pdf", title="camchar demo: synthetic fisheye and eyecam", force=True)
     outcome.timings_s["report"] = time.perf_counter() - t0
     outcome.report = rep.path
     outcome.skipped = rep.skipped

@@ -272,6 +272,9 @@ class ImagecalApproximation:
     rms_px: float | None = None
     max_mrad: float | None = None
     rms_mrad: float | None = None
+    covered_rms_px: float | None = None  # over the image the views covered
+    covered_max_px: float | None = None
+    target_px: float | None = None  # the RMS the order was chosen to reach there
 
 
 @dataclass(frozen=True)
@@ -462,7 +465,8 @@ def _read_fit(rd: _Reader, name: str, m) -> StoredFit:
     for i, o in enumerate(m.get("outliers") or []):
         o = rd.obj(o, f"{w}.outliers[{i}]", optional=False)
         outl.append(Outlier(str(o.get("view", "?")), rd.int_(o.get("point"), f"{w}.outliers[{i}].point"),
-                            rd.num(o.get("residual_px"), f"{w}.outliers[{i}].residual_px"), rd.str_(o.get("reason"), "")))
+                            rd.num(o.get("residual_px"), f"{w}.outliers[{i}].residual_px"),
+                            rd.str_(o.get("reason"), "")))
     approx = None
     if m.get("imagecal_approximation") is not None:
         approx = []
@@ -471,7 +475,8 @@ def _read_fit(rd: _Reader, name: str, m) -> StoredFit:
             a = rd.obj(a, ww, optional=False)
             approx.append(ImagecalApproximation(
                 rd.int_(a.get("order"), ww), rd.str_(a.get("file"), ww), rd.int_(a.get("n_samples"), ww),
-                *(rd.num(a.get(k), f"{ww}.{k}") for k in ("max_px", "rms_px", "max_mrad", "rms_mrad"))))
+                *(rd.num(a.get(k), f"{ww}.{k}") for k in ("max_px", "rms_px", "max_mrad", "rms_mrad", "covered_rms_px",
+                                                          "covered_max_px", "target_px"))))
         approx = tuple(approx)
     extra = rd.obj(m.get("extra"), f"{w}.extra")
     unc, unc_err = _read_uncertainty(rd, m.get("uncertainty", extra.get("uncertainty")), w)
@@ -504,7 +509,8 @@ def _read_uncertainty(rd: _Reader, u, where: str) -> tuple[Uncertainty | None, s
     sd = rd.array(u["stdev_px"], f"{w}.stdev_px")
     if sd.shape != (len(g),):
         rd.fail(w, "grid_px and stdev_px differ in length")
-    return Uncertainty(g, sd, rd.num(u.get("median_px"), w), rd.num(u.get("max_px"), w), rd.str_(u.get("what"), w)), None
+    return (Uncertainty(g, sd, rd.num(u.get("median_px"), w), rd.num(u.get("max_px"), w), rd.str_(u.get("what"), w)),
+            None)
 
 
 def load_calibration(path) -> StoredCalibration:

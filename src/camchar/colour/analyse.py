@@ -210,39 +210,9 @@ def _camera_saturation(recs: list[dict], camera: str) -> dict:
     return out
 
 
-def analyse(source: str | Path, out_dir: str | Path | None = None, force: bool = False, auto: bool = False,
-            plots: bool = True, plot_formats=("png", "pdf"), led: str = "kingbright-l53src-dw",
-            progress=None) -> dict:
-    """Measure every region, build the study's tables, and go beyond them (see module docstring).
-
-    Parameters
-    ----------
-    source : str or Path
-        A manifest (CSV/YAML) or a folder with ``manifest.csv`` or only images (then LEDs are
-        found automatically and ``manifest_auto.csv`` is written for review).
-    out_dir : str or Path, optional
-        Where ``colour.json``, tables, detectors and plots go (nothing written when None).
-    force : bool
-        Overwrite an existing ``colour.json``.
-    auto : bool
-        Find LEDs automatically even when the folder has a manifest.
-    plots : bool
-        Draw the plots (needs ``out_dir``).
-    progress : callable, optional
-        ``progress(iterable, total=, description=)`` wrapper for the image loop.
-
-    Returns
-    -------
-    dict
-        The ``camchar.colour/1`` document.
-    """
-    from camchar.io.atomic import atomic_write_json, atomic_write_text, check_writable
-
-    out = None if out_dir is None else Path(out_dir)
-    if out is not None:
-        check_writable(out / "colour.json", force)
-        out.mkdir(parents=True, exist_ok=True)
-    regions, base, src, written, rejected = resolve_manifest(source, out, auto, force)
+def _measure(regions, base: Path, rejected: list, progress=None):
+    """Statistics of every region, image by image: ``(records, led_rows, sample_rows, pix)``;
+    ``pix[camera]`` holds the LED, ring and global-background pixels for separability."""
     by_image: dict[str, list[Region]] = defaultdict(list)
     for r in regions:
         by_image[r.image].append(r)
@@ -282,6 +252,103 @@ def analyse(source: str | Path, out_dir: str | Path | None = None, force: bool =
                         pix[reg.camera]["ring"].append(ringpx)
             (led_rows if reg.kind == "led" else sample_rows).extend(rows)
             records.append(rec)
+    return records, led_rows, sample_rows, pix
+
+
+def _camera_detector(c: str, records: list, pix: dict, out: Path | None) -> dict:
+    """Separability of the LED pixels from the background for camera ``c``, the recommended
+    feature and the detector written for it (``out/detector-<c>.json``)."""
+    ledpx = np.concatenate(pix[c]["led"])
+    ringpx = np.concatenate(pix[c]["ring"] + pix[c]["global"])
+    res = [separability(fn(ledpx), fn(ringpx), name) for name, fn in FEATURES.items()]
+    rec = recommend_feature(res, c)
+    fn = FEATURES[rec["feature"]]
+    op = operating_point(fn(ledpx), fn(ringpx), rec["direction"], max_fpr=1e-4)
+    rec["operating_point"] = op
+    # The detector sees whole images: use the stricter of Youden's and the low-FPR threshold
+    # unless that would keep fewer than half the LED pixels.
+    stricter = max(rec["threshold"], op["threshold"]) if rec["direction"] == ">" else \
+        min(rec["threshold"], op["threshold"])
+    det_thr = stricter if op["tpr"] >= 0.5 else rec["threshold"]
+    rec["detector_threshold"] = det_thr
+    if det_thr != rec["threshold"]:
+        rec["verdict"] += (f"; on whole images use {rec['feature']} {rec['direction']} {det_thr:.3g} "
+                           f"(TPR {op['tpr']:.3f} at FPR {op['fpr']:.1e} <= {op['max_fpr']:.0e})")
+    areas = [r["rect"][2] * r["rect"][3] for r in records if r["camera"] == c and r["kind"] == "led"]
+    det = Detector(rec["feature"], det_thr, rec["direction"], camera=c,
+                   min_area_px=max(3, int(0.3 * min(areas))), max_area_px=int(20 * max(areas)) + 50,
+                   evidence={k: rec[k] for k in ("auc", "dprime", "tpr", "fpr")} | {
+                       "youden_threshold": rec["threshold"], "operating_point": op,
+                       "n_led": res[0].n_led, "n_background": res[0].n_background,
+                       "n_ring": int(sum(len(v) for v in pix[c]["ring"])), "verdict": rec["verdict"]})
+    one = {"features": [s.to_dict() for s in res], "recommended": rec, "detector": det.to_dict()}
+    if out is not None:
+        f = out / f"detector-{c}.json"
+        save_detector(f, det, force=True)
+        one["detector_file"] = str(f)
+    return one
+
+
+def _write_outputs(out: Path, src, led_rows, led_rows_avg, aggs, sample_rows, pix, sepa, plots, plot_formats):
+    """The tables (CSV, Markdown) and the plots in ``out``: ``(table files, plot files)``."""
+    from camchar.io.atomic import atomic_write_text
+
+    hdr = [f"camchar colour analysis of {src}", "led == Av.LED: mean of the image's LED rows; "
+           "led == summary: mean of the camera's Av.LED rows; channel avg: average sum RGB"]
+    atomic_write_text(out / "table.csv", table_csv(led_rows_avg + aggs, hdr))
+    atomic_write_text(out / "table.md", "# Experiment 2 table (mean, sigma, median)\n\n"
+                      + table_markdown(led_rows_avg + aggs, decimals=1, wide=True))
+    files = [str(out / "table.csv"), str(out / "table.md")]
+    if sample_rows:
+        atomic_write_text(out / "samples.csv", table_csv(with_led_avg(sample_rows), ["colour samples"]))
+        files.append(str(out / "samples.csv"))
+    plot_files = []
+    if plots:
+        from camchar.colour import plots as P
+
+        plot_files += P.plot_channels_vs_distance(led_rows, out / "channels_vs_distance", plot_formats)
+        if pix:
+            plot_files += P.plot_rg_scatter({c: (np.concatenate(v["led"]), np.concatenate(v["ring"] + v["global"]))
+                                             for c, v in pix.items() if v["led"]}, out / "rg_scatter", plot_formats)
+        if sepa:
+            plot_files += P.plot_roc(sepa, out / "roc", plot_formats)
+    return files, plot_files
+
+
+def analyse(source: str | Path, out_dir: str | Path | None = None, force: bool = False, auto: bool = False,
+            plots: bool = True, plot_formats=("png", "pdf"), led: str = "kingbright-l53src-dw",
+            progress=None) -> dict:
+    """Measure every region, build the study's tables, and go beyond them (see module docstring).
+
+    Parameters
+    ----------
+    source : str or Path
+        A manifest (CSV/YAML) or a folder with ``manifest.csv`` or only images (then LEDs are
+        found automatically and ``manifest_auto.csv`` is written for review).
+    out_dir : str or Path, optional
+        Where ``colour.json``, tables, detectors and plots go (nothing written when None).
+    force : bool
+        Overwrite an existing ``colour.json``.
+    auto : bool
+        Find LEDs automatically even when the folder has a manifest.
+    plots : bool
+        Draw the plots (needs ``out_dir``).
+    progress : callable, optional
+        ``progress(iterable, total=, description=)`` wrapper for the image loop.
+
+    Returns
+    -------
+    dict
+        The ``camchar.colour/1`` document.
+    """
+    from camchar.io.atomic import atomic_write_json, check_writable
+
+    out = None if out_dir is None else Path(out_dir)
+    if out is not None:
+        check_writable(out / "colour.json", force)
+        out.mkdir(parents=True, exist_ok=True)
+    regions, base, src, written, rejected = resolve_manifest(source, out, auto, force)
+    records, led_rows, sample_rows, pix = _measure(regions, base, rejected, progress)
     if not records:
         raise InputError("no region could be measured", src)
 
@@ -303,57 +370,11 @@ def analyse(source: str | Path, out_dir: str | Path | None = None, force: bool =
         satn[c] = _camera_saturation([r for r in records if r["camera"] == c], c)
         if not pix[c]["led"]:
             continue
-        ledpx = np.concatenate(pix[c]["led"])
-        ringpx = np.concatenate(pix[c]["ring"] + pix[c]["global"])
-        res = [separability(fn(ledpx), fn(ringpx), name) for name, fn in FEATURES.items()]
-        rec = recommend_feature(res, c)
-        fn = FEATURES[rec["feature"]]
-        op = operating_point(fn(ledpx), fn(ringpx), rec["direction"], max_fpr=1e-4)
-        rec["operating_point"] = op
-        # The detector sees whole images: use the stricter of Youden's and the low-FPR threshold
-        # unless that would keep fewer than half the LED pixels.
-        stricter = max(rec["threshold"], op["threshold"]) if rec["direction"] == ">" else \
-            min(rec["threshold"], op["threshold"])
-        det_thr = stricter if op["tpr"] >= 0.5 else rec["threshold"]
-        rec["detector_threshold"] = det_thr
-        if det_thr != rec["threshold"]:
-            rec["verdict"] += (f"; on whole images use {rec['feature']} {rec['direction']} {det_thr:.3g} "
-                               f"(TPR {op['tpr']:.3f} at FPR {op['fpr']:.1e} <= {op['max_fpr']:.0e})")
-        areas = [r["rect"][2] * r["rect"][3] for r in records if r["camera"] == c and r["kind"] == "led"]
-        det = Detector(rec["feature"], det_thr, rec["direction"], camera=c,
-                       min_area_px=max(3, int(0.3 * min(areas))), max_area_px=int(20 * max(areas)) + 50,
-                       evidence={k: rec[k] for k in ("auc", "dprime", "tpr", "fpr")} | {
-                           "youden_threshold": rec["threshold"], "operating_point": op,
-                           "n_led": res[0].n_led, "n_background": res[0].n_background,
-                "n_ring": int(sum(len(v) for v in pix[c]["ring"])), "verdict": rec["verdict"]})
-        sepa[c] = {"features": [s.to_dict() for s in res], "recommended": rec, "detector": det.to_dict()}
-        if out is not None:
-            f = out / f"detector-{c}.json"
-            save_detector(f, det, force=True)
-            sepa[c]["detector_file"] = str(f)
+        sepa[c] = _camera_detector(c, records, pix, out)
 
-    plot_files = []
-    if out is not None:
-        hdr = [f"camchar colour analysis of {src}", "led == Av.LED: mean of the image's LED rows; "
-               "led == summary: mean of the camera's Av.LED rows; channel avg: average sum RGB"]
-        atomic_write_text(out / "table.csv", table_csv(led_rows_avg + aggs, hdr))
-        atomic_write_text(out / "table.md", "# Experiment 2 table (mean, sigma, median)\n\n"
-                          + table_markdown(led_rows_avg + aggs, decimals=1, wide=True))
-        files = [str(out / "table.csv"), str(out / "table.md")]
-        if sample_rows:
-            atomic_write_text(out / "samples.csv", table_csv(with_led_avg(sample_rows), ["colour samples"]))
-            files.append(str(out / "samples.csv"))
-        tables["files"] = files
-        if plots:
-            from camchar.colour import plots as P
-
-            plot_files += P.plot_channels_vs_distance(led_rows, out / "channels_vs_distance", plot_formats)
-            if pix:
-                plot_files += P.plot_rg_scatter({c: (np.concatenate(v["led"]), np.concatenate(v["ring"] + v["global"]))
-                                                 for c, v in pix.items() if v["led"]}, out / "rg_scatter",
-                                                plot_formats)
-            if sepa:
-                plot_files += P.plot_roc(sepa, out / "roc", plot_formats)
+    files, plot_files = ([], []) if out is None else _write_outputs(out, src, led_rows, led_rows_avg, aggs,
+                                                                     sample_rows, pix, sepa, plots, plot_formats)
+    tables["files"] = files
     doc = {
         "schema": SCHEMA,
         "created": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),

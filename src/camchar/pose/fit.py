@@ -288,6 +288,80 @@ def _uncertainty(J):
     return alpha, cov, std, corr, int((~keep).sum())
 
 
+def _checked_inputs(marker_xyz, pixels, sigma_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Marker positions ``(N, 3)`` and pixels ``(N, 2)`` as arrays, or :class:`InputError` saying what is wrong."""
+    markers = np.asarray(marker_xyz, dtype=float)
+    px = np.asarray(pixels, dtype=float)
+    if markers.ndim != 2 or markers.shape[1] != 3:
+        raise InputError(f"marker positions must be (N, 3), got {markers.shape}")
+    if px.shape != (markers.shape[0], 2):
+        raise InputError(f"pixels must be (N, 2) matching {markers.shape[0]} markers, got {px.shape}")
+    if markers.shape[0] < 3:
+        raise InputError(f"a pose needs at least 3 markers, got {markers.shape[0]}")
+    if not np.all(np.isfinite(px)) or not np.all(np.isfinite(markers)):
+        raise InputError("marker positions and pixels must be finite numbers")
+    if not sigma_rad > 0:
+        raise InputError(f"sigma_rad must be positive, got {sigma_rad}")
+    return markers, px
+
+
+def _minima(fun, markers: np.ndarray, starts) -> list[dict]:
+    """The distinct physical minima reached from ``starts``, best (lowest chi-square) first."""
+    span = float(np.max(np.linalg.norm(markers - markers.mean(axis=0), axis=1)))
+    runaway_m = 1e3 * max(span, 1e-3)
+    minima: list[dict] = []
+    for name, p0 in starts:
+        p0 = np.asarray(p0, dtype=float)
+        if not np.all(np.isfinite(p0)):
+            continue
+        p, chi2, it, conv = levenberg_marquardt(fun, p0)
+        p = normalise_pose(p)
+        # a pose with markers behind the camera is not a physical solution, nor is a camera
+        # that ran away to where the target shrinks to a point (what an upside-down start does)
+        if np.any(marker_body(p, markers)[:, 0] <= 0) or np.linalg.norm(p[:3]) > runaway_m:
+            continue
+        for m in minima:
+            if _same_pose(m["params"], p):
+                m["starts"].append(name)
+                if chi2 < m["chi2"]:
+                    m.update(params=p, chi2=chi2, iterations=it, converged=conv)
+                break
+        else:
+            minima.append({"params": p, "chi2": chi2, "iterations": it, "converged": conv, "starts": [name]})
+    if not minima:
+        raise InputError(
+            "no start converged to a pose with all markers in front of the camera "
+            f"(tried {', '.join(n for n, _ in starts)})"
+        )
+    minima.sort(key=lambda m: m["chi2"])
+    return minima
+
+
+def _pose_warnings(corr, best, minima, ambiguous, deleted, res_rad, pred_px, px, labels) -> list[str]:
+    """What the user should know about a fitted pose: correlations, large residuals, ambiguity."""
+    warnings = []
+    for i, j in itertools.combinations(range(6), 2):
+        if np.isfinite(corr[i, j]) and abs(corr[i, j]) > CORRELATION_WARNING:
+            warnings.append(
+                f"{PARAM_NAMES[i]} and {PARAM_NAMES[j]} are correlated at {corr[i, j]:+.3f}: "
+                "the marker layout barely separates them"
+            )
+    dof = 2 * len(px) - 6
+    if dof > 0 and best["chi2"] > dof + 4 * np.sqrt(2 * dof):
+        k = int(np.argmax(np.hypot(*res_rad.T)))
+        warnings.append(
+            f"residuals are {np.sqrt(best['chi2'] / dof):.1f} x sigma; the worst is marker {labels[k]!r} "
+            f"({np.hypot(*(pred_px[k] - px[k])):.1f} px): check its pixels (a typing slip?) and the calibration"
+        )
+    if ambiguous:
+        warnings.append(
+            f"ambiguous: another pose fits about as well (chi2 {minima[1]['chi2']:.3g} vs {best['chi2']:.3g})"
+        )
+    if deleted:
+        warnings.append(f"{deleted} parameter combination(s) unobservable (SVD deleted them)")
+    return warnings
+
+
 def fit_pose(
     model: CameraModel,
     marker_xyz,
@@ -339,52 +413,15 @@ def fit_pose(
     >>> np.round(r.params[:3], 2).tolist(), r.dof
     ([-4.22, -0.08, 0.53], 2)
     """
-    markers = np.asarray(marker_xyz, dtype=float)
-    px = np.asarray(pixels, dtype=float)
-    if markers.ndim != 2 or markers.shape[1] != 3:
-        raise InputError(f"marker positions must be (N, 3), got {markers.shape}")
-    if px.shape != (markers.shape[0], 2):
-        raise InputError(f"pixels must be (N, 2) matching {markers.shape[0]} markers, got {px.shape}")
+    markers, px = _checked_inputs(marker_xyz, pixels, sigma_rad)
     n = markers.shape[0]
-    if n < 3:
-        raise InputError(f"a pose needs at least 3 markers, got {n}")
-    if not np.all(np.isfinite(px)) or not np.all(np.isfinite(markers)):
-        raise InputError("marker positions and pixels must be finite numbers")
-    if not sigma_rad > 0:
-        raise InputError(f"sigma_rad must be positive, got {sigma_rad}")
     labels = list(labels) if labels is not None else [chr(65 + i) if i < 26 else str(i) for i in range(n)]
     obs = observed_angles(model, px)
     if not np.all(np.isfinite(obs)):
         raise InputError("some pixels have no ray in this calibration (outside its domain)")
     fun = _residual_fun(markers, obs, sigma_rad)
-    span = float(np.max(np.linalg.norm(markers - markers.mean(axis=0), axis=1)))
-    runaway_m = 1e3 * max(span, 1e-3)
     starts = pose_starts(model, markers, px, start_xyz) if starts is None else list(starts)
-    minima: list[dict] = []
-    for name, p0 in starts:
-        p0 = np.asarray(p0, dtype=float)
-        if not np.all(np.isfinite(p0)):
-            continue
-        p, chi2, it, conv = levenberg_marquardt(fun, p0)
-        p = normalise_pose(p)
-        # a pose with markers behind the camera is not a physical solution, nor is a camera
-        # that ran away to where the target shrinks to a point (what an upside-down start does)
-        if np.any(marker_body(p, markers)[:, 0] <= 0) or np.linalg.norm(p[:3]) > runaway_m:
-            continue
-        for m in minima:
-            if _same_pose(m["params"], p):
-                m["starts"].append(name)
-                if chi2 < m["chi2"]:
-                    m.update(params=p, chi2=chi2, iterations=it, converged=conv)
-                break
-        else:
-            minima.append({"params": p, "chi2": chi2, "iterations": it, "converged": conv, "starts": [name]})
-    if not minima:
-        raise InputError(
-            "no start converged to a pose with all markers in front of the camera "
-            f"(tried {', '.join(n for n, _ in starts)})"
-        )
-    minima.sort(key=lambda m: m["chi2"])
+    minima = _minima(fun, markers, starts)
     best = minima[0]
     p = best["params"]
     r, J = _jacobian(fun, p)
@@ -397,26 +434,7 @@ def fit_pose(
         for m in minima[1:]
     ]
     ambiguous = len(minima) > 1 and minima[1]["chi2"] - best["chi2"] < ambiguity_dchi2
-    warnings = []
-    for i, j in itertools.combinations(range(6), 2):
-        if np.isfinite(corr[i, j]) and abs(corr[i, j]) > CORRELATION_WARNING:
-            warnings.append(
-                f"{PARAM_NAMES[i]} and {PARAM_NAMES[j]} are correlated at {corr[i, j]:+.3f}: "
-                "the marker layout barely separates them"
-            )
-    dof = 2 * n - 6
-    if dof > 0 and best["chi2"] > dof + 4 * np.sqrt(2 * dof):
-        k = int(np.argmax(np.hypot(*res_rad.T)))
-        warnings.append(
-            f"residuals are {np.sqrt(best['chi2'] / dof):.1f} x sigma; the worst is marker {labels[k]!r} "
-            f"({np.hypot(*(pred_px[k] - px[k])):.1f} px): check its pixels (a typing slip?) and the calibration"
-        )
-    if ambiguous:
-        warnings.append(
-            f"ambiguous: another pose fits about as well (chi2 {minima[1]['chi2']:.3g} vs {best['chi2']:.3g})"
-        )
-    if deleted:
-        warnings.append(f"{deleted} parameter combination(s) unobservable (SVD deleted them)")
+    warnings = _pose_warnings(corr, best, minima, ambiguous, deleted, res_rad, pred_px, px, labels)
     return PoseResult(
         params=p, std=std, curvature=alpha, covariance=cov, correlation=corr, chi2=float(best["chi2"]),
         dof=2 * n - 6, iterations=int(best["iterations"]), converged=bool(best["converged"]),

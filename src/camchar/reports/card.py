@@ -14,7 +14,8 @@ Examples
 >>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=319.5, cy=239.5, k1=-0.2)
 >>> fit = StoredFit("h", cam, cam.to_dict(), tuple(cam.param_names), cam.params, cam.params * 0,
 ...                 cv_rms_px=0.04, fov_deg=cam.field_of_view_deg())
->>> cal = StoredCalibration(path=None, image_size=(640, 480), models={"h": fit}, recommended=Recommendation("h", "only one"))
+>>> cal = StoredCalibration(path=None, image_size=(640, 480), models={"h": fit},
+...                         recommended=Recommendation("h", "only one"))
 >>> rows = dict(card_rows(cal, pixel_pitch_um=3.0))
 >>> rows["focal length"], rows["angle per pixel, centre"]
 ('500.0 x 500.0 px = 1.500 x 1.500 mm', '2.000 x 2.000 mrad')
@@ -47,8 +48,11 @@ def imagecal_choice(fit: StoredFit) -> tuple[str, str]:
     a = next((a for a in fit.imagecal_approximation or () if a.file == f), None)
     if a is None:
         return f, DASH
-    return f, (f"order {a.order}: max {fmt_px(a.max_px)} px ({fmt(a.max_mrad, '{:.2f}')} mrad), "
-               f"RMS {fmt_px(a.rms_px)} px")
+    text = (f"order {a.order}: max {fmt_px(a.max_px)} px ({fmt(a.max_mrad, '{:.2f}')} mrad), "
+            f"RMS {fmt_px(a.rms_px)} px")
+    if a.covered_rms_px is not None:
+        text += f"; RMS {fmt_px(a.covered_rms_px)} px over the covered image"
+    return f, text
 
 
 def models_tried(cal: StoredCalibration) -> str:
@@ -71,7 +75,8 @@ def card_rows(cal: StoredCalibration, pixel_pitch_um: float | None = None) -> li
     cam = fit.camera
     fov = fit.fov_deg
     rows.append(("field of view h x v, diagonal",
-                 f"{fmt_deg(fov.get('horizontal'))} x {fmt_deg(fov.get('vertical'))}, {fmt_deg(fov.get('diagonal'))} deg"))
+                 f"{fmt_deg(fov.get('horizontal'))} x {fmt_deg(fov.get('vertical'))}, "
+                 f"{fmt_deg(fov.get('diagonal'))} deg"))
     f, _ = L.axis_pinhole(cam)
     mm = f" = {_pair(f * pixel_pitch_um * 1e-3, '{:.3f}')} mm" if pixel_pitch_um else ""
     rows.append(("focal length", f"{_pair(f, '{:.1f}')} px{mm}"))
@@ -82,7 +87,8 @@ def card_rows(cal: StoredCalibration, pixel_pitch_um: float | None = None) -> li
     dpx, dpct = L.corner_distortion(cam)
     rows.append(("distortion at the corners", f"{fmt(np.mean(dpx), '{:.1f}')} px ({fmt(np.mean(dpct), '{:.1f}')} %)"))
     rows.append(("recommended model", f"{fit.name} ({fit.lens_model}), {fit.n_free} free parameters"))
-    rows.append(("cross-validated RMS", f"{fmt_px(fit.cv_rms_px)} px per point (fit {fmt_px(fit.rms_per_point_px)} px)"))
+    rows.append(("cross-validated RMS",
+                 f"{fmt_px(fit.cv_rms_px)} px per point (fit {fmt_px(fit.rms_per_point_px)} px)"))
     u = fit.uncertainty
     if u is not None:
         uc = L.uncertainty_at(u.grid_px, u.stdev_px, [L.centre_pixel(cal.image_size)])[0]
@@ -106,7 +112,8 @@ def led_rows(res: Results) -> list[tuple[str, str]]:
                      f"{fmt(best.get('peak_nm'), '{:.0f}')} nm) at {inp.get('altitude_km', DASH)} km, "
                      f"{inp.get('range_m', DASH)} m"))
         rows.append(("LED drive needed", f"{fmt(best.get('required_electrical_W'), '{:.3g}')} W "
-                     f"({fmt(best.get('required_luminous_cd'), '{:.3g}')} cd), margin {fmt(best.get('margin'), '{:.3g}')}"))
+                     f"({fmt(best.get('required_luminous_cd'), '{:.3g}')} cd), "
+                     f"margin {fmt(best.get('margin'), '{:.3g}')}"))
         rows.append(("LED detection range", f"{fmt_range(best.get('max_range_m'))} m"))
     for cam, s in ((res.colour or {}).get("separability") or {}).items():
         rec = (s or {}).get("recommended") or {}

@@ -32,7 +32,8 @@ def model_label(fit: StoredFit) -> str:
 
 def accuracy_line(fit: StoredFit) -> str:
     """RMS figures, field of view and fit time of one model, as stored."""
-    line = [f"RMS {fmt_px(fit.rms_per_point_px)} px per point", f"{fmt_px(fit.rms_per_coordinate_px)} px per coordinate"]
+    line = [f"RMS {fmt_px(fit.rms_per_point_px)} px per point",
+            f"{fmt_px(fit.rms_per_coordinate_px)} px per coordinate"]
     if is_num(fit.cv_rms_px):
         line.append(f"cross-validation {fmt_px(fit.cv_rms_px)} px")
     if is_num(fit.rms_angle_rad):
@@ -144,8 +145,8 @@ def _geometry_model(doc, cr: CalibrationSet, fit: StoredFit, full: bool) -> None
         _draw_panels(doc, cr, fit, res_p, 2.7, ncols=2)
         _draw_panels(doc, cr, fit, [p for p in panels if p == "per_view"], 1.9, ncols=1)
         _draw_panels(doc, cr, fit, [p for p in panels if p not in res_p and p != "per_view"], 2.45)
-    else:
-        _draw_panels(doc, cr, fit, panels, 2.3)
+    else:  # compact: no residual arrows (the histogram and per-view RMS say how it fits)
+        _draw_panels(doc, cr, fit, [p for p in panels if p != "vectors"], 2.3)
     if fit.uncertainty_error:
         doc.paragraph(f"Projection uncertainty: not available ({fit.uncertainty_error}).", size=7, color="0.35")
     elif fit.uncertainty is None:
@@ -154,8 +155,8 @@ def _geometry_model(doc, cr: CalibrationSet, fit: StoredFit, full: bool) -> None
 
 #: The figure captions, said once at the top of the section.
 FIGURE_NOTES = [
-    "Residual vectors: observed minus predicted at each feature, magnified (factor in the title; colour = length "
-    "in px). Histogram: the x and y residual components.",
+    "Residual vectors (recommended model only): observed minus predicted at each feature, magnified (factor in the "
+    "title; colour = length in px). Histogram: the x and y residual components.",
     "Per-view RMS (px) after outlier rejection; red = view holding rejected outliers; dashed = median.",
     "Distortion: displacement of the model's pixels from a pinhole with the same optical axis and focal length "
     "(arrows scaled to the grid; contours in px).",
@@ -164,8 +165,9 @@ FIGURE_NOTES = [
     "rotation fitted where there were observations (mrcal's 'diff'; hatched: cells no view reached; colour scale "
     "capped at the 95th percentile; the title prints calibration.json's model_diff maxima over the whole image and "
     "over the observed cells); for a polynomial model this is its systematic error.",
-    "Projection uncertainty: mrcal's worst-direction standard deviation (rays at infinity) from the fit's "
-    "covariance, as stored in calibration.json.",
+    "Projection uncertainty: the worst-direction standard deviation (px) of a point at the working distance (the "
+    "median board distance), from the fit's intrinsics and board poses jointly (mrcal's mean-frames method), as "
+    "stored in calibration.json.",
 ]
 
 
@@ -297,7 +299,8 @@ def _draw_diff(doc, ax, cr: CalibrationSet, fit: StoredFit, ref: StoredFit) -> N
         for k in np.flatnonzero(~observed_cells(centres, obs, size)):
             ax.add_patch(F.hatch_cell((k % 10) * w / 10 - 0.5, (k // 10) * h / 10 - 0.5, w / 10, h / 10))
     if d is not None:
-        ax.set_title(f"vs {ref.name}: max {fmt_px(d.max_px)} px,\nobserved {fmt_px(d.max_observed_px)} px", fontsize=6.5)
+        ax.set_title(f"vs {ref.name}: max {fmt_px(d.max_px)} px,\nobserved {fmt_px(d.max_observed_px)} px",
+                     fontsize=6.5)
     else:
         ax.set_title(f"vs {ref.name}: max {np.nanmax(diff):.3f} px (not in model_diff)", fontsize=6.5)
 
