@@ -119,7 +119,7 @@ def poly_analysis(orders=(1, 3, 5, 7), noise=0.2):
     from camchar.calib.formats.imagecal import fit_polyangle as approximate
 
     cam = eyecam()
-    print(f"== Polynomial angle models on the eyecam (768x576, 92 deg diagonal, k1 -0.32 k2 0.09), 25 views")
+    print("== Polynomial angle models on the eyecam (768x576, 92 deg diagonal, k1 -0.32 k2 0.09), 25 views")
     print("  (a) the basis' own limit: least-squares angle polynomial of the TRUE camera over the whole image")
     for o in orders:
         _, e = approximate(cam, o, step_px=8)

@@ -1,7 +1,7 @@
 """End-to-end calibration speed: ``camchar calibrate`` on 30 rendered eyecam images against a plain
 serial OpenCV script (``findChessboardCornersSB`` + ``calibrateCamera``) on the same images.
 
-Target (issue 3): camchar with three or more models in at most 0.7x the OpenCV script's wall
+Target (camchar's speed requirement): camchar with three or more models in at most 0.7x the OpenCV script's wall
 time on 2 cores (parallel detection must pay for the extra models). Both run the same way, as
 a fresh Python process started from here (interpreter start and imports count for both), in
 alternating rounds; the medians are compared (a shared machine's timings vary by 20 %).
@@ -148,7 +148,8 @@ def main():
     for name in ("heikkila", "opencv5"):
         if name in res.fits:
             p = res.fits[name].model.params
-            print(f"    {name} fx {p[0]:.1f} cx {p[2]:.1f} cy {p[3]:.1f}; RMS/pt {res.fits[name].rms_per_point_px:.3f} px")
+            print(f"    {name} fx {p[0]:.1f} cx {p[2]:.1f} cy {p[3]:.1f}; "
+                  f"RMS/pt {res.fits[name].rms_per_point_px:.3f} px")
     how = {}
     for v in dets.views:
         how[v.meta.get("detector", v.status) if v.usable else v.status] = how.get(

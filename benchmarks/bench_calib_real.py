@@ -38,7 +38,8 @@ ORDINARY_MODELS = ["heikkila", "poly3", "opencv5", "opencv8"]
 #: key -> (folder, glob, board, models, note). Square sizes from each set's meta.json; unknown
 #: sizes (lo3, jevois) use unit squares: intrinsics do not depend on the scale.
 SETS = {
-    "bouguet-calib-example": ("bouguet-calib-example", "*.tif", Board("chessboard", 13, 12, 0.030), ORDINARY_MODELS, ""),
+    "bouguet-calib-example": ("bouguet-calib-example", "*.tif", Board("chessboard", 13, 12, 0.030),
+                              ORDINARY_MODELS, ""),
     "opencv-stereo-9x6/left": ("opencv-stereo-9x6", "left*.jpg", Board("chessboard", 9, 6, 0.030), ORDINARY_MODELS, ""),
     "opencv-stereo-9x6/right": ("opencv-stereo-9x6", "right*.jpg", Board("chessboard", 9, 6, 0.030), ORDINARY_MODELS,
                                 ""),

@@ -93,7 +93,7 @@ def main() -> int:
     # 2. dots
     dboard = Board("dots", 7, 5, 0.03)
     dviews = render(cam, renderer, dboard, 10, seed=2)
-    print(f"\n2. dot grid 7x5 (dot diameter = spacing/2), 10 eyecam views, 2 DN noise")
+    print("\n2. dot grid 7x5 (dot diameter = spacing/2), 10 eyecam views, 2 DN noise")
     for refine in ("centroid", "ellipse", None):
         to_c, to_e, n = [], [], 0
         for img, truth in dviews:
@@ -127,7 +127,7 @@ def main() -> int:
     t_cv = best_time(run_cv, 1)
     t_ours = best_time(run_ours, 1)
     t_cv0 = best_time(run_cv_default, 1)
-    print(f"\n3. throughput, one process, one OpenCV thread, 20 images in memory (CPU time):")
+    print("\n3. throughput, one process, one OpenCV thread, 20 images in memory (CPU time):")
     print(f"   cv2.findChessboardCornersSB: {1000 * t_cv / 20:.1f} ms/image; camchar detect_chessboard: "
           f"{1000 * t_ours / 20:.1f} ms/image; ratio {t_ours / t_cv:.2f}   [target <= 1.2]")
     print(f"   cv2.findChessboardCornersSB with default flags (no ACCURACY): {1000 * t_cv0 / 20:.1f} ms/image; "

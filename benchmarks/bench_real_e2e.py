@@ -329,8 +329,10 @@ def main() -> int:
         cpu_ratio = statistics.median(res["camchar"]["cpu"]) / statistics.median(res["opencv"]["cpu"])
         print(f"\n== {s.label}: {len(s.files)} x {w}x{h}, {s.board.pattern} {s.board.cols}x{s.board.rows}, "
               f"{s.lens} lens{'; ' + '; '.join(s.notes) if s.notes else ''}")
-        print(f"   OpenCV script : {ocv}; wall {_stat(res['opencv']['wall'])}, CPU {statistics.median(res['opencv']['cpu']):.2f} s")
-        print(f"   camchar       : {cc}; wall {_stat(res['camchar']['wall'])}, CPU {statistics.median(res['camchar']['cpu']):.2f} s")
+        print(f"   OpenCV script : {ocv}; wall {_stat(res['opencv']['wall'])}, "
+              f"CPU {statistics.median(res['opencv']['cpu']):.2f} s")
+        print(f"   camchar       : {cc}; wall {_stat(res['camchar']['wall'])}, "
+              f"CPU {statistics.median(res['camchar']['cpu']):.2f} s")
         print(f"   ratio camchar/OpenCV: wall {statistics.median(pairs):.2f}x (pair by pair, "
               f"{min(pairs):.2f}-{max(pairs):.2f}), CPU {cpu_ratio:.2f}x")
         if STAGES:

@@ -244,7 +244,8 @@ def main():
     if "--real" in sys.argv:
         real_set()
         return
-    print("== Predicted projection uncertainty against Monte-Carlo scatter (predicted/empirical worst-direction 1-sigma)")
+    print("== Predicted projection uncertainty against Monte-Carlo scatter "
+          "(predicted/empirical worst-direction 1-sigma)")
     for name in MODELS or TRUTHS:
         monte_carlo(name)
     if MODELS:

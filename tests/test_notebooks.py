@@ -44,7 +44,8 @@ def test_notebook_runs(name, tmp_path):
     nbclient = pytest.importorskip("nbclient")
     nb = _read(name)
     # run in a scratch folder: whatever a notebook writes stays out of the checkout
-    nbclient.NotebookClient(nb, timeout=180, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
+    nbclient.NotebookClient(nb, timeout=180, kernel_name="python3",
+                            resources={"metadata": {"path": str(tmp_path)}}).execute()
     text = "\n".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     for s in EXPECTED[name]:
         assert s in text, f"{name}: expected {s!r} in its output"

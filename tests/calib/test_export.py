@@ -1,6 +1,5 @@
 """camchar.calib.export.export_models: every model in every format, read back; approximation recorded."""
 
-import json
 
 import numpy as np
 import pytest

@@ -5,7 +5,7 @@ import pytest
 from synthcal import BOARD, make_data
 
 from camchar.calib import OpenCVRational, PinholeBrown
-from camchar.calib.bundle import covariance, evaluate, fit_bundle
+from camchar.calib.bundle import covariance, fit_bundle
 from camchar.calib.calibrate import calibrate
 from camchar.calib.fisheye import OpenCVFisheye
 from camchar.calib.geometry import rotation_matrix, transform_jacobian
@@ -137,9 +137,11 @@ def test_poly3_recovers_angles_and_beats_poly1_tenfold_on_wide_lens():
 
 
 @pytest.mark.parametrize("method,truth", [
-    ("opencv5", PinholeBrown((640, 480), fx=500.0, fy=502.0, cx=322.0, cy=236.0, k1=-0.2, k2=0.08, p1=1e-3, p2=-5e-4, k3=-0.01)),
+    ("opencv5", PinholeBrown((640, 480), fx=500.0, fy=502.0, cx=322.0, cy=236.0, k1=-0.2, k2=0.08, p1=1e-3, p2=-5e-4,
+                             k3=-0.01)),
     ("opencv8", OpenCVRational((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0, k1=0.3, k2=-0.05, k4=0.6, k5=-0.1)),
-    ("fisheye", OpenCVFisheye((1000, 750), fx=330.0, fy=331.0, cx=501.0, cy=372.0, k1=0.02, k2=-0.01, k3=0.003, k4=-0.001)),
+    ("fisheye", OpenCVFisheye((1000, 750), fx=330.0, fy=331.0, cx=501.0, cy=372.0, k1=0.02, k2=-0.01, k3=0.003,
+                              k4=-0.001)),
 ])
 def test_opencv_fits_recover_truth(method, truth):
     data, poses = make_data(truth, 25, 0.2, seed=7, dist=(0.18, 0.35), spread=(0.15, 0.12))

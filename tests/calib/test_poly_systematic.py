@@ -1,6 +1,6 @@
 """Polynomial angle models on a 92-degree lens: their systematic error is estimated honestly and a
-too-low order is flagged (issue 3: poly3 >= 10x better than poly1; offer --order 5 when a cubic
-cannot hold the field)."""
+too-low order is flagged (camchar's requirement: poly3 >= 10x better than poly1; offer --order 5
+when a cubic cannot hold the field)."""
 
 import numpy as np
 import pytest

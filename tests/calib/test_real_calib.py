@@ -129,7 +129,8 @@ def test_ocamcalib_fish2_fisheye_matches_direct_opencv_and_drops_the_duplicate(r
     K0 = np.array([[w / 3.5, 0, w / 2], [0, w / 3.5, h / 2], [0, 0, 1.0]])  # a generic guess, not camchar's
     rms, K, D, _, _ = cv2.fisheye.calibrate(
         obj, img, (w, h), K0, np.zeros((4, 1)),
-        flags=cv2.fisheye.CALIB_USE_INTRINSIC_GUESS | cv2.fisheye.CALIB_RECOMPUTE_EXTRINSIC | cv2.fisheye.CALIB_FIX_SKEW,
+        flags=(cv2.fisheye.CALIB_USE_INTRINSIC_GUESS | cv2.fisheye.CALIB_RECOMPUTE_EXTRINSIC
+               | cv2.fisheye.CALIB_FIX_SKEW),
         criteria=(cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 200, 1e-12))
     np.testing.assert_allclose(fr.model.params[:4], [K[0, 0], K[1, 1], K[0, 2], K[1, 2]], rtol=1e-3)
     assert fr.rms_per_point_px == pytest.approx(rms, rel=1e-2)

@@ -92,7 +92,8 @@ def test_summary_layout_and_values(fits):
     sd_far = projection_uncertainty(fit, _corners(CAM), distance_m=np.inf)
     for key, sd in (("at_distance", sd_near), ("at_infinity", sd_far)):
         at = s[key]
-        got = [at["centre_px"]] + [at["corners_px"][k] for k in ("top_left", "top_right", "bottom_left", "bottom_right")]
+        got = [at["centre_px"]] + [at["corners_px"][k]
+                                   for k in ("top_left", "top_right", "bottom_left", "bottom_right")]
         assert np.allclose(got, sd, rtol=1e-9)
         assert at["corner_max_px"] == pytest.approx(max(got[1:]))
         assert at["centre_px"] < at["corner_max_px"]  # the boards cover the centre best

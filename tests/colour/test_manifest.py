@@ -15,7 +15,8 @@ CSV = "# comment\nimage,camera,distance_m,lighting,label,x,y,w,h\na.png,cam,0.5,
 
 def test_csv_and_yaml_agree(tmp_path):
     (tmp_path / "m.yaml").write_text(
-        "regions:\n  - {image: a.png, camera: cam, distance_m: 0.5, lighting: dark, label: top, x: 1, y: 2, w: 3, h: 4}\n")
+        "regions:\n"
+        "  - {image: a.png, camera: cam, distance_m: 0.5, lighting: dark, label: top, x: 1, y: 2, w: 3, h: 4}\n")
     assert read_manifest(tmp_path / "m.yaml") == parse_manifest(CSV, "m.csv")
     r = parse_manifest(CSV, "m.csv")
     write_manifest(tmp_path / "back.csv", r)

@@ -46,7 +46,8 @@ def _body():
         (["%"] * 9 + _body()[:2] + ["B -0.12 0.76 x 498 230"] + _body()[3:], 12, "z of point 'B' is not a number"),
         (["%"] * 9 + _body()[:3] + ["C -0.67 0.0 416 236"] + _body()[4:], 13, "needs 6 fields"),
         (["%"] * 9 + ["5"] + _body()[1:], 14, "says 5 points, found 4"),
-        (["%"] * 9 + _body()[:1] + ["A_label_much_too_long_ -0.67 0.0 -0.13 416 210"] + _body()[2:], 11, "longer than 19"),
+        (["%"] * 9 + _body()[:1] + ["A_label_much_too_long_ -0.67 0.0 -0.13 416 210"] + _body()[2:],
+         11, "longer than 19"),
     ],
 )
 def test_malformed_files(tmp_path, lines, line, msg):

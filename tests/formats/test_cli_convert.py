@@ -46,7 +46,8 @@ def test_convert_refuses_and_reports(tmp_path):
     r = runner.invoke(app, ["convert", str(src), "--to", "opencv", "-o", str(out)])
     assert r.exit_code == 2 and "--force" in r.output
     r = runner.invoke(app, ["convert", str(src), "--to", "opencv", "-o", str(out), "--force"])
-    assert r.exit_code == 0 and cv2.FileStorage(str(out), cv2.FILE_STORAGE_READ).getNode("camera_matrix").mat().shape == (3, 3)
+    assert r.exit_code == 0
+    assert cv2.FileStorage(str(out), cv2.FILE_STORAGE_READ).getNode("camera_matrix").mat().shape == (3, 3)
     ic = tmp_path / "p.imagecal.txt"
     runner.invoke(app, ["convert", str(src), "--to", "imagecal", "-o", str(ic), "--order", "1"])
     r = runner.invoke(app, ["convert", str(ic), "--to", "mrcal", "--lens", "fisheye", "-o", str(tmp_path / "q.cm")])

@@ -30,7 +30,8 @@ def _read_opencv(path):
     return K, D, size, model
 
 
-@pytest.mark.parametrize("cam, dm", [(BROWN, "plumb_bob"), (RATIONAL, "rational_polynomial")], ids=["brown", "rational"])
+@pytest.mark.parametrize("cam, dm", [(BROWN, "plumb_bob"), (RATIONAL, "rational_polynomial")],
+                         ids=["brown", "rational"])
 def test_opencv_yaml_projects_like_camchar(tmp_path, cam, dm):
     p = tmp_path / "cam.opencv.yaml"
     write_model(p, cam, "opencv")
@@ -106,7 +107,8 @@ def test_fisheye_exports(tmp_path):
     from camchar.calib.model import model_from_dict
 
     cam = model_from_dict({"model": "opencv-fisheye", "image_size": [768, 576],
-                           "params": dict(fx=250.0, fy=251.0, cx=383.0, cy=288.0, k1=0.05, k2=-0.01, k3=0.002, k4=-1e-4)})
+                           "params": dict(fx=250.0, fy=251.0, cx=383.0, cy=288.0,
+                                          k1=0.05, k2=-0.01, k3=0.002, k4=-1e-4)})
     assert isinstance(cam, cls)
     assert FORMATS_FOR_MODEL(cam) == ["imagecal", "opencv", "ros", "json"]  # mrcal has no such lens model
     p = tmp_path / "fish.opencv.yaml"

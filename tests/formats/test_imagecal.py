@@ -31,7 +31,8 @@ def test_study_example_meaning():
         assert cam.az_coeffs[0] == 2.2e-3 and cam.az_coeffs[1] == 0.0
         assert cam.el_coeffs[1] == 2.3e-3 and cam.el_coeffs[0] == 0.0
         # 10 px right of the origin: azimuth +22 mrad; 10 px up (row - 10): inclination +23 mrad
-        np.testing.assert_allclose(cam.angles(np.array([[393.5, 287.5], [383.5, 277.5]])), [[0.022, 0], [0, 0.023]], atol=1e-15)
+        np.testing.assert_allclose(cam.angles(np.array([[393.5, 287.5], [383.5, 277.5]])), [[0.022, 0], [0, 0.023]],
+                                   atol=1e-15)
     assert np.signbit(cal.cameras[1].el_coeffs[0])  # the file's -0.0 is kept
 
 
@@ -78,7 +79,8 @@ def test_central_model_fit_error_in_header_and_returned(tmp_path):
 
 
 def test_fit_of_an_exact_polynomial_is_exact():
-    truth = PolyAngle((768, 576), [2.2e-3, 0, 1e-7, 0, 2e-7, -1e-9, 0, -1e-9, 0], [0, 2.3e-3, 0, 1e-7, 0, 0, -1e-9, 0, -1e-9])
+    truth = PolyAngle((768, 576), [2.2e-3, 0, 1e-7, 0, 2e-7, -1e-9, 0, -1e-9, 0],
+                      [0, 2.3e-3, 0, 1e-7, 0, 0, -1e-9, 0, -1e-9])
 
     class Wrapped(PinholeBrown):  # a non-PolyAngle model with the polynomial's rays
         def unproject(self, pixels):

@@ -4,8 +4,8 @@ with :class:`InputError` naming the file; no other exception escapes.
 Mutations of the valid files of :mod:`reliability_inputs`: byte flips, truncation, one number
 replaced by ``nan`` / ``inf`` / ``1e300`` / ``-1`` / ``0`` / a huge or non-numeric string, a line
 deleted or repeated, a byte-order mark, and for JSON files a key deleted or a value replaced by
-another type. Settings: ``MAX_EXAMPLES`` (100; ``CAMCHAR_FUZZ_EXAMPLES``) examples per parser, no deadline, derandomised (the
-same examples every run, so a failure reproduces).
+another type. Settings: ``MAX_EXAMPLES`` (100; ``CAMCHAR_FUZZ_EXAMPLES``) examples per parser, no
+deadline, derandomised (the same examples every run, so a failure reproduces).
 """
 
 from __future__ import annotations

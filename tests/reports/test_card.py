@@ -129,7 +129,8 @@ def test_report_of_a_real_camera(name, real_data, tmp_path):
     exe = shutil.which("pdftoppm")
     if exe is None:
         pytest.skip("pdftoppm not installed (Debian package poppler-utils): page 1 not rendered")
-    subprocess.run([exe, "-r", "50", "-png", "-f", "1", "-l", "1", str(out), str(tmp_path / "p1")], check=True, timeout=60)
+    subprocess.run([exe, "-r", "50", "-png", "-f", "1", "-l", "1", str(out), str(tmp_path / "p1")],
+                   check=True, timeout=60)
     import cv2
 
     im = cv2.imread(str(next(tmp_path.glob("p1*.png"))), cv2.IMREAD_GRAYSCALE)

@@ -41,7 +41,8 @@ def test_colour_only_folder_gives_section_5_with_the_files_numbers(colour_only, 
     summ = c["tables"]["summary"]
     assert {r["camera"] for r in summ} == {"eyecam", "consumer"}
     for cam in ("eyecam", "consumer"):
-        cells = [msm(next(r for r in summ if r["camera"] == cam and r["channel"] == ch)) for ch in ("R", "G", "B", "avg")]
+        cells = [msm(next(r for r in summ if r["camera"] == cam and r["channel"] == ch))
+                 for ch in ("R", "G", "B", "avg")]
         assert f"{cam} " + " ".join(cells) in text, cam
     # Av.LED rows of each image
     for r in c["tables"]["av_led"][:4]:
@@ -119,5 +120,5 @@ def test_full_results_folder_has_every_section(colour_only, visibility_only, res
     for h in ("2 Data", "3 Geometry", "4 Model comparison", "5 Colour response", "6 LED visibility"):
         assert h in out.sections
     text = pdf_text(out.path)
-    assert "Colour, recommended LED detector: " + json.loads(
-        (results_dir / "colour" / "colour.json").read_text())["separability"]["eyecam"]["recommended"]["verdict"] in text
+    colour = json.loads((results_dir / "colour" / "colour.json").read_text())
+    assert "Colour, recommended LED detector: " + colour["separability"]["eyecam"]["recommended"]["verdict"] in text

@@ -136,7 +136,7 @@ def test_fisheye185_poses_reach_the_circle_edge():
         t = feature_truth(cam, BOARD, p)
         assert t["visible"].all()
         assert np.linalg.norm(t["pixels"] - centre, axis=1).max() < radius
-        pc = BOARD.object_points() @ p.R.T + p.tvec
+        pc = BOARD.object_points() @ p.rotation_matrix.T + p.tvec
         reach.append(np.degrees(np.arctan2(np.hypot(pc[:, 0], pc[:, 1]), pc[:, 2])).max())
     assert max(reach) > 80.0  # boards at the edge of the circle, not only near the axis
 
@@ -151,7 +151,7 @@ def test_partial_views_cut_by_the_frame_or_circle(name):
         theta = []
         for p in poses:
             t = feature_truth(cam, BOARD, p)
-            pc = BOARD.object_points()[t["visible"]] @ p.R.T + p.tvec
+            pc = BOARD.object_points()[t["visible"]] @ p.rotation_matrix.T + p.tvec
             theta.append(np.degrees(np.arctan2(np.hypot(pc[:, 0], pc[:, 1]), pc[:, 2])).max())
             assert np.all(np.isfinite(t["pixels"][t["visible"]]))
         assert 90.0 < max(theta) <= 92.5

@@ -28,7 +28,7 @@ def test_full_views_inside_in_front_and_covering():
         assert front.all()
         assert np.all((px[:, 0] > 0) & (px[:, 0] < w - 1) & (px[:, 1] > 0) & (px[:, 1] < h - 1))
         allpx.append(px)
-        tilts.append(np.degrees(np.arccos(abs(p.R[2, 2]))))  # board normal vs optical axis
+        tilts.append(np.degrees(np.arccos(abs(p.rotation_matrix[2, 2]))))  # board normal vs optical axis
     allpx = np.concatenate(allpx)
     # every image corner region (within 15 % of width/height) holds features of some view
     for cx, cy in [(0, 0), (w, 0), (0, h), (w, h)]:

@@ -17,7 +17,7 @@ PIN = PinholeBrown((640, 480), fx=500.0, fy=510.0, cx=322.0, cy=236.0)
 def _conic_centre(cam, pose, centre, radius):
     """Centre of the image ellipse of a board circle under a pinhole camera (projective conic)."""
     K = cam.camera_matrix
-    R = pose.R
+    R = pose.rotation_matrix
     H = K @ np.column_stack([R[:, 0], R[:, 1], pose.tvec])
     x0, y0 = centre
     C = np.array([[1, 0, -x0], [0, 1, -y0], [-x0, -y0, x0**2 + y0**2 - radius**2]])

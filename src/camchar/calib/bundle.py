@@ -241,8 +241,8 @@ def _view_gram(view, n_views, M):
 
     With ``M = [d_pose | d_camera | r]`` one call gives every block the normal equations need
     (pose-pose, pose-camera, camera-camera, both gradients and the cost). Views whose points
-    are contiguous (the usual order) take one small matrix product each, three times faster
-    than a batched per-point product and a segmented sum."""
+    are contiguous (the usual order) take one small matrix product each instead of a batched
+    per-point product and a segmented sum."""
     k = M.shape[2]
     M2 = M.reshape(-1, k)
     out = np.zeros((n_views, k, k))

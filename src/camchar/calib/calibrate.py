@@ -54,8 +54,9 @@ from camchar.calib.validity import CANNOT_REPRESENT, model_validity
 from camchar.errors import InputError
 from camchar.parallel import WorkerDied, fork_map
 
-__all__ = ["calibrate", "prepare", "fit_model", "follow_up_models", "assemble", "selection_lines", "Prepared", "FITS", "DEFAULT_MODELS",
-           "ALL_MODELS", "parse_models", "finish_fit", "screening_model", "lens_is_wide", "radial_structure_px"]
+__all__ = ["calibrate", "prepare", "fit_model", "follow_up_models", "assemble", "selection_lines", "Prepared", "FITS",
+           "DEFAULT_MODELS", "ALL_MODELS", "parse_models", "finish_fit", "screening_model", "lens_is_wide",
+           "radial_structure_px"]
 
 #: Outlier threshold in robust sigmas (per coordinate; 5 sigma: ~4e-6 false drops per point).
 OUTLIER_K = 5.0
@@ -157,7 +158,8 @@ def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
     return float(np.sqrt(np.mean(np.concatenate(errs)))), len(errs)
 
 
-def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None, cross_validate: bool = True) -> FitResult:
+def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None,
+               cross_validate: bool = True) -> FitResult:
     """Covariance, residuals, warnings and cross-validation for one :class:`Fitted`."""
     fit_time = time.perf_counter() - t0
     cov, sigma2, cond = covariance(fitted.model, fitted.poses, fitted.data, fitted.kind, fitted.free)
@@ -558,7 +560,8 @@ def selection_lines(selection: dict) -> list[str]:
     >>> selection_lines({"auto": True, "wide": True, "why": "field of view 150 deg diagonal",
     ...                  "screening_model": "fisheye", "added": ["fisheye", "poly5"],
     ...                  "poly_order": {"chosen": 5, "rule": "the lowest order within 3 %"}})
-    ['wide lens (field of view 150 deg diagonal): added fisheye, poly5; outliers screened with fisheye', 'polynomial order 5 chosen: the lowest order within 3 %']
+    ['wide lens (field of view 150 deg diagonal): added fisheye, poly5; outliers screened with fisheye',
+     'polynomial order 5 chosen: the lowest order within 3 %']
     """
     if not selection:
         return []
@@ -671,7 +674,8 @@ def _compare(res: CalibrationResult) -> None:
     _poly_systematic(res)
 
 
-#: A polynomial model whose estimated systematic error exceeds this gets a warning (issue 3's 0.3 px).
+#: A polynomial model whose estimated systematic error exceeds this gets a warning (camchar's accuracy
+#: target for polynomial models).
 POLY_SYSTEMATIC_WARN_PX = 0.3
 
 

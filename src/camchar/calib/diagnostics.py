@@ -178,7 +178,8 @@ def _diff_on_grid(a, b, step_px, rotate, observed, rays):
     ra, rb = unproject(a), unproject(b)
     ok = np.all(np.isfinite(ra), axis=1) & np.all(np.isfinite(rb), axis=1)
     e = np.full(len(q), np.nan)
-    inside = observed_cells(q, observed, a.image_size) if observed is not None and len(observed) else np.ones(len(q), bool)
+    inside = (observed_cells(q, observed, a.image_size) if observed is not None and len(observed)
+              else np.ones(len(q), bool))
     if ok.sum() < 3:
         return q, e, inside, None, int(ok.sum())
     fit_on = ok & inside if (ok & inside).sum() >= 3 else ok

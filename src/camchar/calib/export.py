@@ -153,7 +153,8 @@ def export_targets(names, formats=None) -> list[str]:
     Examples
     --------
     >>> export_targets(["poly3", "heikkila"], formats=["imagecal", "opencv"])
-    ['poly3.imagecal.txt', 'poly3.opencv.yaml', 'heikkila.imagecal.txt', 'heikkila.poly1.imagecal.txt', 'heikkila.opencv.yaml']
+    ['poly3.imagecal.txt', 'poly3.opencv.yaml', 'heikkila.imagecal.txt', 'heikkila.poly1.imagecal.txt',
+     'heikkila.opencv.yaml']
     """
     from camchar.calib.formats import output_name
 
@@ -276,7 +277,8 @@ def approximation_lines(result) -> list[str]:
     ...                                     "rms_mrad": 0.12, "covered_rms_px": 0.08, "target_px": 0.1}]
     >>> class R: fits = {"fisheye": F()}
     >>> approximation_lines(R())
-    ['fisheye: order 5 max 0.91 px / 1.1 mrad, RMS 0.2 px / 0.12 mrad (covered image 0.08 px RMS: holds the 0.1 px target)']
+    ['fisheye: order 5 max 0.91 px / 1.1 mrad, RMS 0.2 px / 0.12 mrad
+      (covered image 0.08 px RMS: holds the 0.1 px target)']
     """
     out = []
     for name, fr in result.fits.items():

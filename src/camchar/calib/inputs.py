@@ -24,7 +24,6 @@ pts.csv:3: col is not a finite number ('nan')
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 

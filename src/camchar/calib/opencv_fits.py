@@ -106,8 +106,9 @@ def _fit_fisheye(data, start):
     flags = (cv2.fisheye.CALIB_USE_INTRINSIC_GUESS | cv2.fisheye.CALIB_RECOMPUTE_EXTRINSIC
              | cv2.fisheye.CALIB_FIX_SKEW)
     try:
-        rms, K, D, rv, tv = cv2.fisheye.calibrate(obj, img, tuple(data.image_size), K, D, flags=flags,
-                                                  criteria=(cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 200, 1e-12))
+        rms, K, D, rv, tv = cv2.fisheye.calibrate(
+            obj, img, tuple(data.image_size), K, D, flags=flags,
+            criteria=(cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 200, 1e-12))
     except cv2.error as e:
         raise InputError(f"cv2.fisheye.calibrate failed: {str(e).strip().splitlines()[-1]}") from None
     D = np.asarray(D, float).ravel()

@@ -19,7 +19,8 @@ References
 ----------
 - Hobbs, S. E. (2003). Target position and trajectory measurements by videogrammetry.
   Cranfield College of Aeronautics Report 208 (AVI1 and Mfitvid).
-- camchar ``seed-notes.md`` section 3 for the file layout and the inferred term order.
+- 2008 Cranfield University MSc thesis (College of Aeronautics): the example imagecal file (its
+  layout; the order of the higher terms is inferred here, not documented).
 
 Examples
 --------
@@ -61,7 +62,7 @@ def monomial_exponents(n_terms: int) -> np.ndarray:
 
 
 def _monomials(uv: np.ndarray, exps: np.ndarray, deriv: bool = False):
-    # Powers by repeated multiplication (much faster than broadcasting ``**`` over N x M).
+    # Powers by repeated multiplication, not by broadcasting ``**`` over N x M.
     n = uv.shape[0]
     d = int(exps.max()) if exps.size else 0
     up = np.empty((n, d + 1))

@@ -360,11 +360,14 @@ def approximation_comment(err: dict) -> list[str]:
     >>> approximation_comment({"target_model": "pinhole-brown", "source_model": "poly", "n_samples": 10,
     ...                        "n_checked": 40, "max_px": 1.5, "rms_px": 0.25, "max_mrad": 3.0, "rms_mrad": 0.5,
     ...                        "field_half_angle_deg": 58.4, "step_px": 8.0})
-    ['camchar: pinhole-brown fitted to 10 rays of a poly model (grid every 8 px, whole image, field 58.4 deg from the axis);', 'approximation error on 40 pixels: max 1.5 px / 3 mrad, RMS 0.25 px / 0.5 mrad']
+    ['camchar: pinhole-brown fitted to 10 rays of a poly model (grid every 8 px, whole image,
+      field 58.4 deg from the axis);', 'approximation error on 40 pixels: max 1.5 px / 3 mrad, RMS 0.25 px / 0.5 mrad']
     """
     held = f", {' '.join(err['held'])} held at the source's axis values" if err.get("held") else ""
     return [f"camchar: {err['target_model']} fitted to {err['n_samples']} rays of a {err['source_model']} model "
-            f"(grid every {err['step_px']:g} px, whole image, field {err['field_half_angle_deg']:.1f} deg from the axis{held});",
-            f"approximation error on {err['n_checked']} pixels: max {err['max_px']:.3g} px / {err['max_mrad']:.3g} mrad, "
+            f"(grid every {err['step_px']:g} px, whole image, "
+            f"field {err['field_half_angle_deg']:.1f} deg from the axis{held});",
+            f"approximation error on {err['n_checked']} pixels: "
+            f"max {err['max_px']:.3g} px / {err['max_mrad']:.3g} mrad, "
             f"RMS {err['rms_px']:.3g} px / {err['rms_mrad']:.3g} mrad"
             + (f"; {err['n_failed']} pixels not invertible" if err.get("n_failed") else "")]

@@ -28,7 +28,7 @@ only. The study's close and far measurements of one camera disagreed by about 12
 
 References
 ----------
-- 2008 Cranfield MSc study, Experiment 1 (camchar ``seed-notes.md`` section 2).
+- 2008 Cranfield University MSc thesis (College of Aeronautics), Experiment 1.
 - Hobbs, S. E. (2003). Cranfield College of Aeronautics Report 208 ("angle per pixel").
 """
 
@@ -65,7 +65,7 @@ def ifov_from_counts(square_m, pixels, distance_m):
 
     References
     ----------
-    - camchar ``seed-notes.md`` section 2 (the study's Experiment 1).
+    - 2008 Cranfield University MSc thesis (College of Aeronautics), Experiment 1.
 
     Examples
     --------

@@ -11,8 +11,7 @@ from __future__ import annotations
 import os
 
 # Before NumPy loads: camchar's matrices are small, and OpenBLAS's threads only spin on them
-# (a calibration fits 15 % faster on one BLAS thread, and forked workers would each start
-# two). A user's own setting wins.
+# (and forked workers would each start two). A user's own setting wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import importlib  # noqa: E402
@@ -32,7 +31,8 @@ def _version(value: bool) -> None:
 def _root(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only errors and requested output."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="More detail; tracebacks on errors."),
-    version: Optional[bool] = typer.Option(None, "--version", callback=_version, is_eager=True, help="Show the version."),
+    version: Optional[bool] = typer.Option(None, "--version", callback=_version, is_eager=True,
+                                           help="Show the version."),
 ) -> None:
     state.quiet = quiet
     state.verbose = verbose
@@ -68,7 +68,7 @@ def build_app(names=None) -> typer.Typer:
 
 def _requested(argv: list[str]) -> list[str] | None:
     """The commands ``main`` loads: only the one named on the command line (typer builds the
-    parser of every registered command at each start, 20 ms for all), else all (``None``: help,
+    parser of every registered command at each start), else all (``None``: help,
     a typo).
 
     Examples

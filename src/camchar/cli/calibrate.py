@@ -50,7 +50,8 @@ def register(app: typer.Typer) -> None:
     @app.command("calibrate")
     @handle_errors
     def calibrate_cmd(
-        inputs: List[str] = typer.Argument(..., help="Image folder(s)/glob(s), a detections .json, or a control-point .csv."),
+        inputs: List[str] = typer.Argument(..., help="Image folder(s)/glob(s), a detections .json, "
+                                                     "or a control-point .csv."),
         out: Path = typer.Option(..., "--out", "-o", help="Output folder."),
         pattern: Optional[str] = typer.Option(None, help="Board pattern: chessboard, charuco, dots, acircles."),
         cols: Optional[int] = typer.Option(None, help="Features per row (inner corners for a chessboard)."),

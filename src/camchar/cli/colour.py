@@ -191,7 +191,8 @@ def detect_cmd(
         print_json({"schema": "camchar.colour-detections/1", "detector": det.to_dict(), "images": results,
                     "rejected": bad})
     else:
-        info(f"detector: {det.feature} {det.direction} {det.threshold:.3g}, area {det.min_area_px}-{det.max_area_px} px")
+        info(f"detector: {det.feature} {det.direction} {det.threshold:.3g}, "
+             f"area {det.min_area_px}-{det.max_area_px} px")
         for r in results:
             pts = ", ".join(f"({b['col']:.2f}, {b['row']:.2f})" for b in r["leds"][:8])
             more = f" ... (+{len(r['leds']) - 8})" if len(r["leds"]) > 8 else ""

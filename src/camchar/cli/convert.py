@@ -37,7 +37,8 @@ def _ray_fit_lines(e: dict) -> list[str]:
 
 @handle_errors
 def convert(
-    file: Path = typer.Argument(..., help="Model file: imagecal, OpenCV or ROS YAML, mrcal .cameramodel, camchar JSON."),
+    file: Path = typer.Argument(..., help="Model file: imagecal, OpenCV or ROS YAML, mrcal .cameramodel, "
+                                          "camchar JSON."),
     to: str = typer.Option(..., "--to", help="Output format: imagecal, opencv, mrcal, ros or json."),
     out: Path = typer.Option(..., "--out", "-o", help="Output file."),
     order: int = typer.Option(3, "--order", help="Polynomial order when a central model goes to imagecal."),

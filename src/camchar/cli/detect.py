@@ -16,7 +16,8 @@ from typing import List, Optional
 
 import typer
 
-from camchar.cli.common import EXIT_FATAL, EXIT_OK, EXIT_PARTIAL, err_console, handle_errors, info, print_json, progress, state
+from camchar.cli.common import (EXIT_FATAL, EXIT_OK, EXIT_PARTIAL, err_console, handle_errors, info, print_json,
+                                progress, state)
 from camchar.errors import InputError, OutputExistsError
 
 

@@ -19,10 +19,14 @@ def ifov(
     image: Optional[Path] = typer.Argument(None, help="Photo of a chessboard held flat and square-on (optional)."),
     distance: float = typer.Option(..., "--distance", help="Distance from the lens to the board (m)."),
     square: float = typer.Option(..., "--square", help="Chessboard square size (m)."),
-    pixels_x: Optional[float] = typer.Option(None, "--pixels-x", help="Pixels across the square horizontally (instead of IMAGE)."),
-    pixels_y: Optional[float] = typer.Option(None, "--pixels-y", help="Pixels across the square vertically (instead of IMAGE)."),
-    cols: Optional[int] = typer.Option(None, "--cols", help="Inner corners across the board (default: found automatically)."),
-    rows: Optional[int] = typer.Option(None, "--rows", help="Inner corners down the board (default: found automatically)."),
+    pixels_x: Optional[float] = typer.Option(None, "--pixels-x",
+                                             help="Pixels across the square horizontally (instead of IMAGE)."),
+    pixels_y: Optional[float] = typer.Option(None, "--pixels-y",
+                                             help="Pixels across the square vertically (instead of IMAGE)."),
+    cols: Optional[int] = typer.Option(None, "--cols",
+                                       help="Inner corners across the board (default: found automatically)."),
+    rows: Optional[int] = typer.Option(None, "--rows",
+                                       help="Inner corners down the board (default: found automatically)."),
     tape_mm: float = typer.Option(2.0, "--tape-mm", help="Distance tolerance (mm)."),
     ruler_mm: float = typer.Option(0.5, "--ruler-mm", help="Square-size tolerance (mm)."),
     pixel_err: float = typer.Option(2.0, "--pixel-err", help="Pixel-count tolerance (px)."),
@@ -87,6 +91,7 @@ def ifov(
         lo, hi = r["study_extremes_mrad"]
         wlo, whi = r["worst_case_mrad"]
         info(f"{ax}: {r['pixels']:g} px -> {r['ifov_mrad']:.4f} mrad/px  "
-             f"(study extremes {lo:.4f} / {hi:.4f}, {r['study_extremes_percent'][0]:+.1f} / {r['study_extremes_percent'][1]:+.1f} %; "
+             f"(study extremes {lo:.4f} / {hi:.4f}, "
+             f"{r['study_extremes_percent'][0]:+.1f} / {r['study_extremes_percent'][1]:+.1f} %; "
              f"worst case {wlo:.4f} .. {whi:.4f}; RSS ±{r['rss_percent']:.1f} %)")
     info(res["note"])

@@ -53,7 +53,8 @@ def _setup(camera, camera_model, background, background_cd_m2):
 
 
 _ALT = typer.Option(..., "--altitude-km", help="Flight altitude (km).")
-_BG = typer.Option("day", "--background", help="Background preset: night, twilight, indoor, overcast, day, sunlit-cloud.")
+_BG = typer.Option("day", "--background",
+                   help="Background preset: night, twilight, indoor, overcast, day, sunlit-cloud.")
 _BGL = typer.Option(None, "--background-cd-m2", help="Background luminance (cd/m^2); overrides --background.")
 _CAM = typer.Option("eyecam", "--camera", help="Camera preset: eyecam or machine-vision.")
 _CAMF = typer.Option(None, "--camera-model", help="camchar calibration file: angle per pixel from it.")
@@ -168,7 +169,8 @@ def range_cmd(
             eye = human_max_range(leds[n], altitude_km, bg, visibility_km)
             rows.append({"led": n, "camera_max_range_m": rng, "eye_max_range_m": eye})
     if as_json:
-        print_json({"camera": cam.name, "background_cd_m2": bg.luminance_cd_m2, "altitude_km": altitude_km, "rows": rows})
+        print_json({"camera": cam.name, "background_cd_m2": bg.luminance_cd_m2, "altitude_km": altitude_km,
+                    "rows": rows})
         return
     for r in rows:
         info(f"{r['led']}: camera {cam.name} detects to {r['camera_max_range_m']:.4g} m; "

@@ -18,17 +18,27 @@ def register(app: typer.Typer) -> None:
 
 @handle_errors
 def pose(
-    calibration: Path = typer.Option(..., "--calibration", "-c", help="Camera model file (imagecal, OpenCV/ROS YAML, .cameramodel, JSON)."),
-    avi1: Optional[List[Path]] = typer.Option(None, "--avi1", help="AVI1 position-calibration file (one per image; repeat)."),
-    markers: Optional[Path] = typer.Option(None, "--markers", help="Marker geometry CSV: label,x_m,y_m,z_m (target NED axes)."),
-    pixels: Optional[Path] = typer.Option(None, "--pixels", help="Pixel CSV: image,label,col,row (one row per image and marker)."),
-    images: Optional[Path] = typer.Option(None, "--images", help="Folder of images: find the LEDs automatically (needs --markers)."),
-    labelling: str = typer.Option("solve", "--labelling", help="With --images: 'solve' (fit every assignment) or 'clockwise' (the study's A-D from 12 o'clock)."),
-    truth: Optional[Path] = typer.Option(None, "--truth", help="Measured positions CSV: image,x_m,y_m,z_m (starts and comparison)."),
+    calibration: Path = typer.Option(..., "--calibration", "-c",
+                                     help="Camera model file (imagecal, OpenCV/ROS YAML, .cameramodel, JSON)."),
+    avi1: Optional[List[Path]] = typer.Option(None, "--avi1",
+                                              help="AVI1 position-calibration file (one per image; repeat)."),
+    markers: Optional[Path] = typer.Option(None, "--markers",
+                                           help="Marker geometry CSV: label,x_m,y_m,z_m (target NED axes)."),
+    pixels: Optional[Path] = typer.Option(None, "--pixels",
+                                          help="Pixel CSV: image,label,col,row (one row per image and marker)."),
+    images: Optional[Path] = typer.Option(None, "--images",
+                                          help="Folder of images: find the LEDs automatically (needs --markers)."),
+    labelling: str = typer.Option("solve", "--labelling",
+                                  help="With --images: 'solve' (fit every assignment) or 'clockwise' "
+                                       "(the study's A-D from 12 o'clock)."),
+    truth: Optional[Path] = typer.Option(None, "--truth",
+                                         help="Measured positions CSV: image,x_m,y_m,z_m (starts and comparison)."),
     sigma: float = typer.Option(0.004, "--sigma", help="Angular measurement uncertainty (rad); the study used 0.004."),
     camera: int = typer.Option(0, "--camera", help="Camera index in a multi-camera imagecal file."),
-    sensitivity: bool = typer.Option(False, "--sensitivity", help="Add pixel-noise, 2 px shift and 2 % scale sensitivity."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Folder for poses.csv, poses.json and per-image Mfitvid matrices."),
+    sensitivity: bool = typer.Option(False, "--sensitivity",
+                                     help="Add pixel-noise, 2 px shift and 2 % scale sensitivity."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o",
+                                       help="Folder for poses.csv, poses.json and per-image Mfitvid matrices."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
     as_json: bool = typer.Option(False, "--json", help="Print the results as JSON."),
 ) -> None:
@@ -42,7 +52,7 @@ def pose(
     from camchar.calib.formats.avi1 import read_avi1
     from camchar.io.atomic import atomic_write_json, atomic_write_text, check_folder_writable, check_writable
     from camchar.pose.batch import pose_table, table_csv
-    from camchar.pose.fit import PARAM_NAMES, fit_pose
+    from camchar.pose.fit import fit_pose
     from camchar.pose.observations import check_in_image, load_markers, load_pixels, load_truth, observation_from_avi1
 
     _check_options(sigma, camera, out)
@@ -112,7 +122,8 @@ def pose(
     rows = pose_table(results, tru)
     payload = {
         "calibration": str(calibration), "model": model.name, "sigma_rad": sigma,
-        "results": {k: dict(r.to_dict(), **({"sensitivity": sens[k]} if k in sens else {})) for k, r in results.items()},
+        "results": {k: dict(r.to_dict(), **({"sensitivity": sens[k]} if k in sens else {}))
+                    for k, r in results.items()},
         "table": rows, "failed": [{"image": n, "error": e} for n, e in failed],
         "led_finding": {k: {kk: vv for kk, vv in v.items()} for k, v in found.items()},
     }
@@ -178,7 +189,8 @@ def _summary(rows, results, sens, failed, have_truth):
                 console.print(f"[yellow]warning:[/] {name}: {w}")
     for (a, b), cs in pairs.items():
         worst = max(cs, key=abs)
-        console.print(f"[yellow]warning:[/] {a} and {b} correlated beyond ±0.95 in {len(cs)} of {len(results)} image(s) "
+        console.print(f"[yellow]warning:[/] {a} and {b} correlated beyond ±0.95 "
+                      f"in {len(cs)} of {len(results)} image(s) "
                       f"(up to {worst:+.3f}): the marker layout barely separates them")
     for name, s in sens.items():
         console.print(f"sensitivity {name}: " + "; ".join(

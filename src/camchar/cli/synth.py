@@ -22,7 +22,9 @@ synth_app = typer.Typer(help="Render synthetic images with known ground truth.",
 @handle_errors
 def calib(
     out: Path = typer.Option(..., "--out", "-o", help="Output folder (images + truth.json)."),
-    camera: str = typer.Option("eyecam", "--camera", help="Camera preset: eyecam, webcam, wide, fisheye150, fisheye185, stereographic, eyecam-fisheye."),
+    camera: str = typer.Option("eyecam", "--camera",
+                               help="Camera preset: eyecam, webcam, wide, fisheye150, fisheye185, stereographic, "
+                                    "eyecam-fisheye."),
     pattern: str = typer.Option("chessboard", "--pattern", help="chessboard, charuco, dots or acircles."),
     cols: int = typer.Option(9, "--cols", help="Features per row (inner corners / dots)."),
     rows: int = typer.Option(6, "--rows", help="Features per column."),
@@ -60,8 +62,9 @@ def calib(
     check_board_options(cols, rows, spacing, dot_diameter, marker_size)
     check_int(views, "--views", low=1, high=100_000)
     check_int(supersample, "--supersample", low=1, high=16)
-    for value, name, high in ((noise_dn, "--noise-dn", 1e4), (blur_px, "--blur-px", 100), (vignetting, "--vignetting", 1),
-                              (interlace_shift, "--interlace-shift", 100), (max_tilt, "--max-tilt", 89)):
+    for value, name, high in ((noise_dn, "--noise-dn", 1e4), (blur_px, "--blur-px", 100),
+                              (vignetting, "--vignetting", 1), (interlace_shift, "--interlace-shift", 100),
+                              (max_tilt, "--max-tilt", 89)):
         check_number(value, name, low=0, high=high)
     if jpeg is not None:
         check_int(jpeg, "--jpeg", low=1, high=100)
@@ -69,7 +72,8 @@ def calib(
                   dictionary=dictionary)
     cam = preset_camera(camera)
     settings = RenderSettings(blur_px=blur_px, noise_dn=noise_dn, vignetting=vignetting, jpeg_quality=jpeg,
-                              interlace=interlace_mode if interlace else None, interlace_shift_px=interlace_shift, rgb=rgb)
+                              interlace=interlace_mode if interlace else None, interlace_shift_px=interlace_shift,
+                              rgb=rgb)
     truth = render_calibration_set(
         cam, board, views, seed, out, settings=settings, supersample=supersample, partial=partial,
         max_tilt_deg=max_tilt, image_format=image_format, force=force,

@@ -78,7 +78,6 @@ def read_image(path: str | Path) -> np.ndarray:
     InputError
         The file is missing, unreadable or of an unsupported pixel type (the message names it).
     """
-    import cv2
 
     path = Path(path)
     if not path.is_file():

@@ -204,7 +204,8 @@ def _mark_sizes(views: list[Detection], expected: tuple[int, int] | None) -> tup
     for i, v in enumerate(views):
         if v.status != "unreadable" and v.image_size is not None and tuple(v.image_size) != tuple(expected):
             views[i] = Detection(v.image, "wrong-size",
-                                 f"image is {v.image_size[0]}x{v.image_size[1]}, the set is {expected[0]}x{expected[1]}",
+                                 f"image is {v.image_size[0]}x{v.image_size[1]}, "
+                                 f"the set is {expected[0]}x{expected[1]}",
                                  image_size=v.image_size)
     return expected
 

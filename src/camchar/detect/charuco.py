@@ -53,7 +53,8 @@ def _detector(board: Board):
     return _DETECTORS[key]
 
 
-def detect_charuco(image: np.ndarray, board: Board, min_corners: int = 6, refine: str | None = "symmetric") -> Detection:
+def detect_charuco(image: np.ndarray, board: Board, min_corners: int = 6,
+                   refine: str | None = "symmetric") -> Detection:
     """Find the inner corners of a ChArUco board, keeping partial views.
 
     Parameters

@@ -4,8 +4,8 @@
 region (:func:`camchar.detect.locate.chessboard_regions`: saddle points linked into a
 lattice) and runs the detectors on the crop, cheapest first (:data:`_REGION_STEPS`): the
 classic ``cv2.findChessboardCorners`` on its histogram threshold alone (then
-``cv2.cornerSubPix``), which finds a clean board at a small fraction of SB's cost and gives
-up quickly; ``cv2.findChessboardCornersSB``; and the classic detector's adaptive-threshold
+``cv2.cornerSubPix``), which finds a clean board at little cost and gives up quickly;
+``cv2.findChessboardCornersSB``; and the classic detector's adaptive-threshold
 search (normalised image), which finds small, steep boards in the crop that it misses in the
 full frame but is slow to give up. A classic grid whose rows
 or columns do not step on smoothly (:func:`grid_is_regular`: misplaced border corners on
@@ -16,11 +16,12 @@ region, or one too large to crop, SB runs on the whole image with
 ``CALIB_CB_NORMALIZE_IMAGE`` (and ``CALIB_CB_EXHAUSTIVE`` when no region could be searched or a
 classic grid was refused; the classic detector on the whole image when no region could be
 searched). A refused classic grid within a wide-angle lens's limits
-(:data:`GRID_WIDE_STEP_RATIO`) is the last resort when SB finds nothing. SB's costly ``CALIB_CB_ACCURACY`` stage is left out: the
-symmetry refinement that follows (:func:`camchar.detect.refine.refine_corners_symmetric`)
-makes it redundant (0.034 px median error against rendered truth). The corners are then put
-into the canonical order of :mod:`camchar.detect.ordering`. With ``refine=None`` (OpenCV's
-corners as they come) no region is searched: SB runs on the whole image with
+(:data:`GRID_WIDE_STEP_RATIO`) is the last resort when SB finds nothing. SB's costly
+``CALIB_CB_ACCURACY`` stage is left out: the symmetry refinement that follows
+(:func:`camchar.detect.refine.refine_corners_symmetric`) makes it redundant (0.034 px median
+error against rendered truth). The corners are then put into the canonical order of
+:mod:`camchar.detect.ordering`. With ``refine=None`` (OpenCV's corners as they come) no
+region is searched: SB runs on the whole image with
 ``CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY | CALIB_CB_NORMALIZE_IMAGE``, then the classic
 detector.
 
@@ -61,9 +62,10 @@ __all__ = ["detect_chessboard", "grid_is_regular", "SB_FLAGS", "SB_QUICK_FLAGS",
 
 SB_FLAGS = cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_NORMALIZE_IMAGE
 #: SB passes when corners are refined afterwards anyway: cheap first, exhaustive second
-#: (ACCURACY adds nothing after the refinement but doubles the time).
+#: (ACCURACY adds nothing after the refinement but costs time).
 SB_QUICK_FLAGS = (cv2.CALIB_CB_NORMALIZE_IMAGE, cv2.CALIB_CB_EXHAUSTIVE)
-CLASSIC_FLAGS = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE  # no FAST_CHECK: it rejects boards the full search finds
+# No FAST_CHECK: it rejects boards the full search finds.
+CLASSIC_FLAGS = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-3)
 
 
@@ -161,7 +163,7 @@ def _find(gray, cols, rows, classic, quick_first=False):
     small = small[:MAX_REGIONS]
     irregular, wide = False, None
     for x0, y0, x1, y1 in small:
-        # The board's region first: the detectors are faster on it. Cheapest first (see the
+        # The board's region first: the detectors search less image there. Cheapest first (see the
         # module docstring): the expensive adaptive classic search only where SB failed.
         crop = np.ascontiguousarray(gray[y0:y1, x0:x1])
         off = np.array([x0, y0], float)

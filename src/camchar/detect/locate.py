@@ -1,9 +1,8 @@
 """Where in the image is the chessboard? A cheap region of interest for the corner detectors.
 
 OpenCV's chessboard detectors spend their time on the whole image, and most of it when they
-fail: on a 768x576 image ``findChessboardCornersSB`` takes 40-80 ms to find a board and
-100-250 ms to give up; the classic ``findChessboardCorners`` takes 1-5 ms to find one and up
-to a second to give up. On a crop around the board both are several times faster, and
+fail: both take longer to give up than to find a board, the classic ``findChessboardCorners``
+far longer. On a crop around the board both have less image to search, and
 the classic detector finds small, steep boards there that it misses in the full frame.
 
 :func:`locate_chessboard` finds the X-junctions of a chessboard as saddle points of the

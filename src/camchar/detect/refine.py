@@ -184,7 +184,8 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
         det = a00 * a11 - a01 * a01
         good = np.abs(det) > 1e-12 * np.maximum(1.0, np.maximum(np.abs(a00), np.maximum(np.abs(a01), np.abs(a11)))) ** 2
         safe = np.where(good, det, 1.0)
-        step = np.where(good[:, None], np.stack([a11 * b0 - a01 * b1, -a01 * b0 + a00 * b1], axis=1) / safe[:, None], 0.0)
+        step = np.where(good[:, None], np.stack([a11 * b0 - a01 * b1, -a01 * b0 + a00 * b1], axis=1) / safe[:, None],
+                        0.0)
         step = np.clip(step, -0.5, 0.5)
         ok[active] &= good
         c[active] = ca - step

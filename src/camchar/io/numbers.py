@@ -99,7 +99,8 @@ def parse_number(text: Any, what: str, path=None, line: int | None = None, **bou
     >>> parse_number(" 1e300 ", "coefficient 1", "cam.imagecal.txt", 12)
     Traceback (most recent call last):
     ...
-    camchar.errors.InputError: cam.imagecal.txt:12: coefficient 1 is out of range (1e+300; the largest magnitude accepted is 1e+150)
+    camchar.errors.InputError: cam.imagecal.txt:12: coefficient 1 is out of range (1e+300; the largest magnitude
+    accepted is 1e+150)
     """
     if not isinstance(text, str):
         return check_number(text, what, path, line, **bounds)

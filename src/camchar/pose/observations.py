@@ -12,7 +12,10 @@ first-order imagecal, 23 hand-measured images, tape-measured positions).
 
 References
 ----------
-- camchar ``seed-notes.md`` sections 4 and 6 (2008 Cranfield MSc study, Experiment 3).
+- 2008 Cranfield University MSc thesis (College of Aeronautics), Experiment 3 (AVI1 files, LED
+  positions and hand-measured pixels).
+- Hobbs, S. E. (2003). Target position and trajectory measurements by videogrammetry.
+  Cranfield College of Aeronautics Report 208 (the AVI1 file).
 
 Examples
 --------
@@ -124,7 +127,8 @@ def load_pixels(path, geometry: Geometry, text: str | None = None) -> dict[str, 
     out = {}
     for img, a in acc.items():
         if len(a["labels"]) < 3:
-            raise InputError(f"image {img!r} has {len(a['labels'])} marker(s); a pose needs at least 3", path, a["lines"][0])
+            raise InputError(f"image {img!r} has {len(a['labels'])} marker(s); a pose needs at least 3",
+                             path, a["lines"][0])
         out[img] = Observation(img, a["labels"], np.array([geometry.xyz[lab] for lab in a["labels"]]),
                                np.array(a["px"]), str(path), a["lines"])
     if not out:
@@ -159,11 +163,14 @@ def observation_from_avi1(avi, geometry: Geometry | None = None, image: str | No
     if geometry is not None:
         for lab, xyz, n in zip(avi.labels, avi.xyz, lines):
             if lab not in geometry.xyz:
-                raise InputError(f"marker label {lab!r} is not in the geometry (known: {', '.join(geometry.xyz)})", avi.path, n)
+                raise InputError(f"marker label {lab!r} is not in the geometry (known: {', '.join(geometry.xyz)})",
+                                 avi.path, n)
             if np.max(np.abs(geometry.xyz[lab] - xyz)) > 1e-3:
-                raise InputError(f"marker {lab!r} at {xyz.tolist()} here but {geometry.xyz[lab].tolist()} in the geometry", avi.path, n)
+                raise InputError(f"marker {lab!r} at {xyz.tolist()} here "
+                                 f"but {geometry.xyz[lab].tolist()} in the geometry", avi.path, n)
     name = image or (Path(avi.path).stem if avi.path else "image")
-    return Observation(name, list(avi.labels), np.array(avi.xyz, dtype=float), np.array(avi.pixels, dtype=float), avi.path, lines)
+    return Observation(name, list(avi.labels), np.array(avi.xyz, dtype=float), np.array(avi.pixels, dtype=float),
+                       avi.path, lines)
 
 
 def check_in_image(model: CameraModel, obs: Observation) -> None:

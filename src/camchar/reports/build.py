@@ -83,7 +83,8 @@ def build_report(results_dir: str | Path, out: str | Path, title: str | None = N
             raise InputError(f"no readable result file: {bad[0].reason}"
                              + (f" (and {len(bad) - 1} more unreadable)" if len(bad) > 1 else ""), bad[0].path)
         raise InputError("no camchar result files here or one folder down (expected calibration.json, "
-                         "colour.json or visibility.json, as written by calibrate, colour analyse and led choose --out)", res.root)
+                         "colour.json or visibility.json, as written by calibrate, colour analyse "
+                         "and led choose --out)", res.root)
     title = title or f"Camera characterisation: {Path(res.root).resolve().name}"
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)

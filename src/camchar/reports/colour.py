@@ -8,7 +8,7 @@ clipping diagnostics. Nothing is re-measured; formatting (digits) is the only ch
 
 References
 ----------
-- The 2008 Cranfield MSc study, Experiment 2 (camchar seed-notes section 7): table layout
+- 2008 Cranfield University MSc thesis (College of Aeronautics), Experiment 2: table layout
   "mean, sigma, median" per channel, Av.LED and summary rows.
 - IEC 61966-2-1:1999 (sRGB primaries, drawn on the xy diagram).
 - CIE 015:2004 Colorimetry (the spectral locus of the CIE 1931 2 degree observer, stored in
@@ -357,8 +357,9 @@ def _clipping(doc, c: dict) -> None:
                 doc.paragraph(f"{s['verdict']}.", size=7.5)
         regs = [r for r in c.get("regions", []) if r.get("kind") == "led" and r.get("saturation")]
         if regs:
-            (ax,) = doc.axes(2.4, bottom_pad_in=0.55, caption="Fraction of each LED region's pixels clipped in all channels, by "
-                             "image (colour.json regions[].saturation.all_clipped_fraction).")
+            (ax,) = doc.axes(2.4, bottom_pad_in=0.55,
+                             caption="Fraction of each LED region's pixels clipped in all channels, by "
+                                     "image (colour.json regions[].saturation.all_clipped_fraction).")
             # image number and LED label under each bar; the camera is the bar colour
             labels = [f"{r.get('image', '?').split('/')[-1].rsplit('.', 1)[0].rsplit('-', 1)[-1]} "
                       f"{str(r.get('label', ''))[:3]}" for r in regs]

@@ -110,7 +110,8 @@ def draw_view(ax, image: np.ndarray | None, pixels: np.ndarray, image_size, titl
     ax.set_title(title, fontsize=6, color="tab:red" if bad else "black", pad=2)
 
 
-def draw_residual_vectors(ax, observed_px: np.ndarray, residual_px: np.ndarray, image_size, scale_px: float | None = None) -> float:
+def draw_residual_vectors(ax, observed_px: np.ndarray, residual_px: np.ndarray, image_size,
+                          scale_px: float | None = None) -> float:
     """Residual arrows at the observed features, magnified; returns the magnification used."""
     obs = np.asarray(observed_px, dtype=float).reshape(-1, 2)
     res = np.asarray(residual_px, dtype=float).reshape(-1, 2)

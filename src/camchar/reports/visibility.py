@@ -41,7 +41,8 @@ def mission_sentence(vis: dict) -> str:
     bg = i.get("background") or {}
     cam = i.get("camera") or {}
     ifov = cam.get("ifov_rad") or [None, None]
-    apx = f"{fmt(ifov[0] * 1e3 if ifov[0] else None, '{:.3f}')} x {fmt(ifov[1] * 1e3 if ifov[1] else None, '{:.3f}')} mrad"
+    apx = (f"{fmt(ifov[0] * 1e3 if ifov[0] else None, '{:.3f}')} x "
+           f"{fmt(ifov[1] * 1e3 if ifov[1] else None, '{:.3f}')} mrad")
     vk = i.get("visibility_km")
     return (f"Mission: altitude {i.get('altitude_km', DASH)} km, range {i.get('range_m', DASH)} m, background "
             f"{bg.get('name', DASH)} ({bg.get('luminance_cd_m2', DASH)} cd/m^2); atmosphere {i.get('method', DASH)}"
@@ -94,7 +95,8 @@ def section_visibility(doc, res) -> None:
         def cell(k, x):
             if k == "max_range_m":
                 return fmt_range(x)
-            return fmt_num(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else str(DASH if x is None else x)
+            return (fmt_num(x) if isinstance(x, (int, float)) and not isinstance(x, bool)
+                    else str(DASH if x is None else x))
         doc.table([c for _, c in cols], [[cell(k, r.get(k)) for k, _ in cols] for r in table],
                   caption="LED ranking for the mission (visibility.json 'table'): intensity and electrical power "
                   "needed at the mission range, margin = datasheet / required intensity (>= 1: detected), and "
@@ -106,10 +108,11 @@ def section_visibility(doc, res) -> None:
     bgc = cv.get("range_vs_background") or {}
     if alt.get("max_range_m") or bgc.get("max_range_m"):
         doc.heading("6.1 Detection range against altitude and background", 2)
-        axs = doc.axes(3.0, ncols=2, bottom_pad_in=0.5, caption="Largest range at which each LED colour is detected by this camera "
-                       "(its angle per pixel above), left against flight altitude at the mission background, right "
-                       "against background luminance at the mission altitude; dashed: the mission's value; x on "
-                       "the axis: not detected at any range.")
+        axs = doc.axes(3.0, ncols=2, bottom_pad_in=0.5,
+                       caption="Largest range at which each LED colour is detected by this camera "
+                               "(its angle per pixel above), left against flight altitude at the mission background, "
+                               "right against background luminance at the mission altitude; "
+                               "dashed: the mission's value; x on the axis: not detected at any range.")
         if alt.get("max_range_m"):
             _loglog(axs[0], alt["altitude_km"], alt["max_range_m"], "altitude (km)", "max detection range (m)",
                     f"background {(inp.get('background') or {}).get('name', '?')}", inp.get("altitude_km"))
@@ -129,9 +132,10 @@ def section_visibility(doc, res) -> None:
     ext = cv.get("extinction_vs_altitude") or {}
     if snr.get("snr") or ext.get("total_km"):
         doc.heading("6.2 SNR and extinction", 2)
-        axs = doc.axes(3.0, ncols=2, bottom_pad_in=0.5, caption="Left: the camera's SNR of each LED against range at the mission "
-                       "altitude and background (dashed: the detection threshold). Right: total extinction "
-                       "(Elterman 1968 atmosphere) at each LED's peak wavelength against altitude.")
+        axs = doc.axes(3.0, ncols=2, bottom_pad_in=0.5,
+                       caption="Left: the camera's SNR of each LED against range at the mission "
+                               "altitude and background (dashed: the detection threshold). Right: total extinction "
+                               "(Elterman 1968 atmosphere) at each LED's peak wavelength against altitude.")
         if snr.get("snr"):
             ax = axs[0]
             for k, (name, y) in enumerate(snr["snr"].items()):

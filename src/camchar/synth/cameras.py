@@ -92,7 +92,8 @@ def _build_radial(spec: dict) -> CameraModel:
     if "diagonal_fov_deg" in spec:  # corner pixel's outer edge at half the diagonal field
         f = float(np.hypot(cx + 0.5, cy + 0.5) / proj.forward(np.radians(float(spec["diagonal_fov_deg"])) / 2, k))
     elif "image_circle_diameter_px" in spec:
-        f = float(spec["image_circle_diameter_px"]) / 2 / float(proj.forward(np.radians(float(spec["field_deg"])) / 2, k))
+        f = (float(spec["image_circle_diameter_px"]) / 2
+             / float(proj.forward(np.radians(float(spec["field_deg"])) / 2, k)))
     else:
         f = float(spec["fx"])
     meta = {"preset": spec.get("name", ""), "description": spec.get("description", "")}

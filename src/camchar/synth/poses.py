@@ -69,11 +69,12 @@ class Pose:
     tvec: np.ndarray
 
     @property
-    def R(self) -> np.ndarray:
+    def rotation_matrix(self) -> np.ndarray:
         return cv2.Rodrigues(np.asarray(self.rvec, dtype=float).reshape(3, 1))[0]
 
     def __eq__(self, other):
-        return isinstance(other, Pose) and np.array_equal(self.rvec, other.rvec) and np.array_equal(self.tvec, other.tvec)
+        return (isinstance(other, Pose) and np.array_equal(self.rvec, other.rvec)
+                and np.array_equal(self.tvec, other.tvec))
 
     def to_dict(self) -> dict:
         return {"rvec": [float(v) for v in self.rvec], "tvec": [float(v) for v in self.tvec]}
@@ -98,7 +99,7 @@ def project_board_points(camera: CameraModel, pose: Pose, points_board: np.ndarr
         NaN where the point cannot be imaged.
     in_front : (N,) bool ndarray
     """
-    pc = np.asarray(points_board, dtype=float) @ pose.R.T + np.asarray(pose.tvec, dtype=float)
+    pc = np.asarray(points_board, dtype=float) @ pose.rotation_matrix.T + np.asarray(pose.tvec, dtype=float)
     return camera.project(pc), _in_field(camera, pc)
 
 

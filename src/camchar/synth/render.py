@@ -199,7 +199,7 @@ class Renderer:
         -------
         x, y : (H*n, W*n) float32 ndarrays (metres)
         """
-        R = pose.R.astype(np.float32)
+        R = pose.rotation_matrix.astype(np.float32)
         t = np.asarray(pose.tvec, dtype=np.float32)
         # Ray point s*d hits the plane n.(X - t) = 0 at s = n.t / n.d; board coordinates
         # are then (R^T (s d - t))_xy = s (d.R[:,0], d.R[:,1]) - (R^T t)_xy.

@@ -96,7 +96,8 @@ FORMATS: dict[str, Format] = {
     "ros": Format("ros", ".ros.yaml", "ROS camera_info YAML", _w_ros,
                   lambda p, **_: ros_yaml.read_ros_yaml(p), opencv_yaml.can_write_opencv),
     "json": Format("json", ".json", "camchar model JSON (to_dict)",
-                   _w_simple(camchar_json.write_model_json), lambda p, name=None, **_: camchar_json.read_model_json(p, name),
+                   _w_simple(camchar_json.write_model_json),
+                   lambda p, name=None, **_: camchar_json.read_model_json(p, name),
                    _is_central),
 }
 
@@ -123,7 +124,8 @@ def write_model(path, model, fmt: str, force: bool = False, **kw) -> dict:
     first = model[0] if isinstance(model, (list, tuple)) else model
     if not f.can_express(first):
         raise InputError(
-            f"lens model {first.name!r} cannot be written as {fmt}; it can be written as {', '.join(FORMATS_FOR_MODEL(first))}"
+            f"lens model {first.name!r} cannot be written as {fmt}; "
+            f"it can be written as {', '.join(FORMATS_FOR_MODEL(first))}"
         )
     info = f.write(path, model, force=force, **kw)
     info.setdefault("format", fmt)

@@ -23,7 +23,8 @@ _FOCAL = ("fx", "fy")
 _LAZY_MODULES = {"opencv-fisheye": "camchar.calib.fisheye", "mrcal": "camchar.calib.mrcal_model"}
 
 #: OpenCV distortion model names (the ``distortion_model`` key camchar writes).
-OPENCV_MODEL_NAMES = {"pinhole-brown": "plumb_bob", "opencv-rational": "rational_polynomial", "opencv-fisheye": "fisheye"}
+OPENCV_MODEL_NAMES = {"pinhole-brown": "plumb_bob", "opencv-rational": "rational_polynomial",
+                      "opencv-fisheye": "fisheye"}
 
 
 def check_model_dict(d, path=None) -> dict:

@@ -38,7 +38,8 @@ __all__ = ["ANNOTATABLE", "format_annotated", "write_annotated"]
 
 def _after_document_start(text: str, comments: list[str]) -> str:
     lines = text.splitlines()
-    at = next((i + 1 for i, ln in enumerate(lines[:3]) if ln.strip() == "---"), 1 if lines[:1] and lines[0].startswith("%") else 0)
+    at = next((i + 1 for i, ln in enumerate(lines[:3]) if ln.strip() == "---"),
+              1 if lines[:1] and lines[0].startswith("%") else 0)
     return "\n".join(lines[:at] + comments + lines[at:]) + "\n"
 
 

@@ -11,7 +11,7 @@ SYNOPSIS
 >>> format_avi1(f) == src.read_text()
 True
 
-Layout (Hobbs 2003; camchar seed-notes section 4)::
+Layout (Hobbs 2003; the 2008 Cranfield MSc thesis's AVI1 files)::
 
     9 comment lines (a leading '%' is optional)
     N
@@ -97,20 +97,24 @@ def parse_avi1(text: str, path=None) -> Avi1File:
     if any(pct[:COMMENT_LINES]):
         for k in range(min(COMMENT_LINES, len(lines))):
             if not pct[k] and _is_int(lines[k].strip()) and k + 1 < len(lines) and _looks_like_point(lines[k + 1]):
-                raise InputError(f"found {k} comment line(s) before the point count; AVI1 files have exactly {COMMENT_LINES}", path, k + 1)
+                raise InputError(f"found {k} comment line(s) before the point count; "
+                                 f"AVI1 files have exactly {COMMENT_LINES}", path, k + 1)
     if len(lines) <= COMMENT_LINES:
-        raise InputError(f"file ends before the point count (expected {COMMENT_LINES} comment lines, then the count)", path, len(lines) or None)
+        raise InputError(f"file ends before the point count (expected {COMMENT_LINES} comment lines, then the count)",
+                         path, len(lines) or None)
     n_line = COMMENT_LINES + 1
     s = lines[COMMENT_LINES].strip()
     if s.startswith("%"):
         k = COMMENT_LINES
         while k < len(lines) and lines[k].lstrip().startswith("%"):
             k += 1
-        raise InputError(f"found {k} comment lines; AVI1 files have exactly {COMMENT_LINES} before the point count", path, n_line)
+        raise InputError(f"found {k} comment lines; AVI1 files have exactly {COMMENT_LINES} before the point count",
+                         path, n_line)
     try:
         n = int(s)
     except ValueError:
-        raise InputError(f"expected the number of points after {COMMENT_LINES} comment lines, got {s[:40]!r}", path, n_line) from None
+        raise InputError(f"expected the number of points after {COMMENT_LINES} comment lines, got {s[:40]!r}",
+                         path, n_line) from None
     if n < 1:
         raise InputError(f"number of points must be positive, got {n}", path, n_line)
     body = [(COMMENT_LINES + 2 + k, ln) for k, ln in enumerate(lines[COMMENT_LINES + 1 :])]
@@ -132,7 +136,8 @@ def parse_avi1(text: str, path=None) -> Avi1File:
             vals[i, j] = parse_number(t, f"{name} of point {f[0]!r}", path, ln_no, limit=_LIMITS[j >= 3])
             tokens[(i, j)] = t
         labels.append(f[0])
-    return Avi1File(labels, vals[:, :3].copy(), vals[:, 3:].copy(), comments, tokens, None if path is None else str(path))
+    return Avi1File(labels, vals[:, :3].copy(), vals[:, 3:].copy(), comments, tokens,
+                    None if path is None else str(path))
 
 
 def read_avi1(path) -> Avi1File:
@@ -152,7 +157,8 @@ def format_avi1(f: Avi1File) -> str:
     xyz = np.asarray(f.xyz, dtype=float).reshape(-1, 3)
     px = np.asarray(f.pixels, dtype=float).reshape(-1, 2)
     if not (len(labels) == xyz.shape[0] == px.shape[0]) or not labels:
-        raise InputError(f"AVI1 needs matching labels, xyz and pixels, got {len(labels)}, {xyz.shape[0]}, {px.shape[0]}")
+        raise InputError(f"AVI1 needs matching labels, xyz and pixels, "
+                         f"got {len(labels)}, {xyz.shape[0]}, {px.shape[0]}")
     comments = list(f.comments)[:COMMENT_LINES]
     comments += ["%"] * (COMMENT_LINES - len(comments))
     for c in comments:

@@ -53,7 +53,8 @@ def read_model_json(path, name: str | None = None) -> CameraModel:
             raise InputError("no models in this file", path)
         if name is None:
             if len(items) > 1:
-                raise InputError(f"{len(items)} models in this file; choose one of {', '.join(str(k) for k, _ in items)}", path)
+                raise InputError(f"{len(items)} models in this file; "
+                                 f"choose one of {', '.join(str(k) for k, _ in items)}", path)
             d = items[0][1]
         else:
             hit = [m for k, m in items if k == name]

@@ -34,7 +34,8 @@ References
 ----------
 - Hobbs, S. E. (2003). Target position and trajectory measurements by videogrammetry.
   Cranfield College of Aeronautics Report 208.
-- camchar ``seed-notes.md`` section 3 (the study's example file).
+- 2008 Cranfield University MSc thesis (College of Aeronautics): the example file for the Yellow dot
+  Eyecam.
 """
 
 from __future__ import annotations
@@ -153,12 +154,14 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
         if ln.lstrip().startswith("#"):
             raise InputError("comment line after the data starts (all '#' lines must come first)", path, n)
     if not data:
-        raise InputError("no summary line (number of cameras, number of coefficients) after the comments", path, len(lines) or None)
+        raise InputError("no summary line (number of cameras, number of coefficients) after the comments",
+                         path, len(lines) or None)
     tokens: dict = {}
     n0, summary = data[0]
     f = summary.split()
     if len(f) < 2:
-        raise InputError(f"summary line needs the number of cameras and of coefficients, found {len(f)} field(s)", path, n0)
+        raise InputError(f"summary line needs the number of cameras and of coefficients, found {len(f)} field(s)",
+                         path, n0)
     try:
         ncam, ncoef = int(f[0]), int(f[1])
     except ValueError:
@@ -172,7 +175,8 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
     n1, oline = data[1]
     of = oline.split()
     if len(of) != 2 * ncam:
-        raise InputError(f"origin line needs {2 * ncam} values (origin_col origin_row for {ncam} camera(s)), found {len(of)}", path, n1)
+        raise InputError(f"origin line needs {2 * ncam} values (origin_col origin_row for {ncam} camera(s)), "
+                         f"found {len(of)}", path, n1)
     origins = [_number(t, path, n1, "origin", limit=1e5) for t in of]
     for k, t in enumerate(of):
         tokens[(1, k)] = t
@@ -186,7 +190,8 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
         cf = ln.split()
         if len(cf) != 2 * ncam:
             raise InputError(
-                f"coefficient line {c + 1} needs {2 * ncam} values (inclination, azimuth for {ncam} camera(s)), found {len(cf)}",
+                f"coefficient line {c + 1} needs {2 * ncam} values (inclination, azimuth for {ncam} camera(s)), "
+                f"found {len(cf)}",
                 path, n,
             )
         for k, t in enumerate(cf):
@@ -206,7 +211,8 @@ def parse_imagecal(text: str, path=None, image_size=None, col_sign: int = 1, row
     for k in range(ncam):
         try:
             cams.append(PolyAngle(image_size, az[k], el[k], origin=(origins[2 * k], origins[2 * k + 1]),
-                                  col_sign=col_sign, row_sign=row_sign, meta={"source": str(path) if path else None, "camera": k}))
+                                  col_sign=col_sign, row_sign=row_sign,
+                                  meta={"source": str(path) if path else None, "camera": k}))
         except InputError as e:
             raise InputError(e.message, path, n1) from None
         _check_angles(cams[-1], path, coef_lines[0][0])
@@ -339,8 +345,9 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0,
 
     References
     ----------
-    - Hobbs (2003), polynomial image calibration; camchar issue 3 ("central models to imagecal
-      by sampling rays over the image").
+    - Hobbs, S. E. (2003). Target position and trajectory measurements by videogrammetry.
+      Cranfield College of Aeronautics Report 208 (polynomial image calibration); central
+      models are converted to it here by sampling rays over the image.
 
     Examples
     --------
@@ -399,7 +406,8 @@ def _header(title: str, cams: list[PolyAngle], approx: list[dict]) -> list[str]:
     ncoef = max(c.n_terms for c in cams)
     lines = [
         f"# Mfitvid image calibration written by camchar: {title}",
-        f"# Written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%dT%H:%M:%SZ')}; {len(cams)} camera(s), image {cams[0].image_size[0]} x {cams[0].image_size[1]} px",
+        f"# Written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%dT%H:%M:%SZ')}; {len(cams)} camera(s), "
+        f"image {cams[0].image_size[0]} x {cams[0].image_size[1]} px",
         "# Summary line: number of cameras, number of coefficients.",
         "# Origin line: origin_col origin_row for each camera (pixels).",
         "# Then one line per coefficient: per camera the inclination then the azimuth coefficient;",
@@ -409,8 +417,10 @@ def _header(title: str, cams: list[PolyAngle], approx: list[dict]) -> list[str]:
     for k, e in enumerate(approx):
         if e and e.get("n_samples"):
             lines.append(
-                f"# camera {k + 1}: order-{e['order']} fit to {e['n_samples']} rays of {e.get('source_model', 'the model')}: "
-                f"max {e['max_px']:.3g} px / {e['max_mrad']:.3g} mrad, RMS {e['rms_px']:.3g} px / {e['rms_mrad']:.3g} mrad"
+                f"# camera {k + 1}: order-{e['order']} fit to {e['n_samples']} rays "
+                f"of {e.get('source_model', 'the model')}: "
+                f"max {e['max_px']:.3g} px / {e['max_mrad']:.3g} mrad, "
+                f"RMS {e['rms_px']:.3g} px / {e['rms_mrad']:.3g} mrad"
                 + (f"; over the covered image RMS {e['covered_rms_px']:.3g} px, max {e['covered_max_px']:.3g} px"
                    if "covered_rms_px" in e else "")
             )

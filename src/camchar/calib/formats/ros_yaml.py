@@ -37,7 +37,8 @@ from camchar.io.textfile import read_text
 
 __all__ = ["format_ros_yaml", "write_ros_yaml", "read_ros_yaml", "ROS_MODEL_NAMES"]
 
-ROS_MODEL_NAMES = {"pinhole-brown": "plumb_bob", "opencv-rational": "rational_polynomial", "opencv-fisheye": "equidistant"}
+ROS_MODEL_NAMES = {"pinhole-brown": "plumb_bob", "opencv-rational": "rational_polynomial",
+                   "opencv-fisheye": "equidistant"}
 _FROM_ROS = {v: k for k, v in ROS_MODEL_NAMES.items()}
 
 

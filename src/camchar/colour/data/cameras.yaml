@@ -1,6 +1,6 @@
 # Camera colour presets for the synthetic LED scene generator (camchar.synth.led_scene).
 # Provenance: NOT measured spectral data. Hand-tuned models chosen so that rendered
-# Experiment-2 images reproduce the study's findings (camchar seed-notes section 7):
+# Experiment-2 images reproduce the findings of the 2008 Cranfield MSc thesis:
 #  - eyecam: the ALM-2451G/4RX CMOS micro-camera (768 x 576 PAL stills, 92 deg field,
 #    automatic exposure 1/60-1/15000 s plus gain). Strong channel crosstalk and analogue
 #    video levels (white at about 235, soft knee) record the red LED as near-white
