@@ -98,37 +98,39 @@ def accuracy(key, det: Path) -> None:
           + f" px; recommended / best = {fr.cv_rms_px / best:.3f} (target <= 1.15)")
 
 
-def presets() -> None:
+def presets(n_views: int = 20) -> None:
+    """Each wide preset rendered (supersampled, as ``camchar synth calib``), detected and
+    calibrated with the default flags; the recommendation and its imagecal against the truth."""
     from camchar.calib.calibrate import calibrate
     from camchar.calib.diagnostics import projection_diff
     from camchar.calib.export import imagecal_order
     from camchar.calib.formats.imagecal import fit_polyangle
-    from camchar.synth import CAMERA_PRESETS, preset_camera
+    from camchar.calib.inputs import from_detections
+    from camchar.detect import detect_images
+    from camchar.synth import CAMERA_PRESETS, preset_camera, render_calibration_set
+    from camchar.targets import Board
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "calib"))
-    from synthcal import BOARD, wide_poses
-
-    from camchar.calib.bundle import synthetic_data
-
+    board = Board("chessboard", 9, 6, 0.026)
     for name in WIDE_PRESETS:
         if name not in CAMERA_PRESETS:
             print(f"  preset {name}: not defined here")
             continue
         truth = preset_camera(name)
-        half = truth.field_of_view_deg()["diagonal"] / 2
-        data = synthetic_data(truth, BOARD, wide_poses(30, seed=3, max_angle_deg=min(0.8 * half, 80)),
-                              noise_px=0.2, seed=4)
-        res = calibrate(data, workers=2)
+        with tempfile.TemporaryDirectory() as tmp:
+            render_calibration_set(truth, board, n_views, 3, tmp, force=True)
+            dets = detect_images(sorted(Path(tmp).glob("*.png")), board, workers=2)
+        data, rejected = from_detections(dets, name)
+        res = calibrate(data, rejected=rejected, n_views_total=len(dets.views), workers=2)
         rec = res.recommended["model"]
         m = res.fits[rec].model
         d = projection_diff(m, truth, observed=data.pixels)
         order, _ = imagecal_order(m, data.pixels)
         poly, _ = fit_polyangle(m, order=order, step_px=8.0)
         dp = projection_diff(poly, truth, observed=data.pixels)
-        print(f"  preset {name} ({truth.field_of_view_deg()['diagonal']:.0f} deg): recommended {rec} "
-              f"(added {res.data_summary['model_selection']['added']}), {d['rms_observed_px']:.3f} px RMS from the "
-              f"true lens over the covered image (target 0.15); its imagecal (order {order}) "
-              f"{dp['rms_observed_px']:.3f} px (target 0.3)")
+        print(f"  preset {name} ({truth.field_of_view_deg()['diagonal']:.0f} deg, {data.n_views} views detected): "
+              f"recommended {rec} (added {res.data_summary['model_selection']['added']}), "
+              f"{d['rms_observed_px']:.3f} px RMS from the true lens over the covered image (target 0.15); "
+              f"its imagecal (order {order}) {dp['rms_observed_px']:.3f} px (target 0.3)")
 
 
 def _time(cmd) -> float:
