@@ -49,11 +49,9 @@ def pose(
     camchar pose -c cam.imagecal.txt --markers leds.csv --images stills/
     """
     from camchar.calib.formats import read_model
-    from camchar.calib.formats.avi1 import read_avi1
     from camchar.io.atomic import atomic_write_json, atomic_write_text, check_folder_writable, check_writable
     from camchar.pose.batch import pose_table, table_csv
-    from camchar.pose.fit import fit_pose
-    from camchar.pose.observations import check_in_image, load_markers, load_pixels, load_truth, observation_from_avi1
+    from camchar.pose.observations import check_in_image, load_markers, load_truth
 
     _check_options(sigma, camera, out)
     if not avi1 and not (markers and pixels) and not (markers and images):
@@ -64,32 +62,7 @@ def pose(
         raise InputError("--pixels needs --markers (the marker geometry)")
     model = read_model(calibration, camera=camera)
     geometry = load_markers(markers) if markers else None
-    obs = {}
-    for p in avi1 or []:
-        o = observation_from_avi1(read_avi1(p), geometry)
-        if o.image in obs:
-            o.image = str(p)
-        obs[o.image] = o
-    if pixels:
-        obs.update(load_pixels(pixels, geometry))
-    found = {}
-    if images:
-        from camchar.pose.labelling import IMAGE_SUFFIXES, observation_from_image
-
-        if not images.is_dir():
-            raise InputError("not a folder", images)
-        files_ = sorted(p for p in images.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
-        if not files_:
-            raise InputError("no images (png, jpg, bmp, tif) in this folder", images)
-        bad_images = []
-        for p in progress(files_, total=len(files_), description="LEDs"):
-            try:
-                o, inf = observation_from_image(p, model, geometry, labelling, sigma)
-            except InputError as e:
-                bad_images.append((p.stem, str(e)))
-                continue
-            obs[o.image] = o
-            found[o.image] = inf
+    obs, found, bad_images = _observations(avi1, pixels, images, geometry, model, labelling, sigma)
     for o in obs.values():
         check_in_image(model, o)
     tru = load_truth(truth) if truth else {}
@@ -100,19 +73,8 @@ def pose(
         check_folder_writable(out)
         for name in ["poses.csv", "poses.json"] + [_mfitvid_name(k) for k in obs]:
             check_writable(out / name, force)
-    results, failed = {}, list(bad_images) if images else []
-    for name, o in progress(list(obs.items()), total=len(obs), description="pose"):
-        try:
-            r = fit_pose(model, o.xyz, o.pixels, sigma_rad=sigma, start_xyz=tru.get(name),
-                         labels=o.labels, source=o.path or name)
-        except InputError as e:
-            failed.append((name, str(e)))
-            continue
-        if not _finite(r):
-            failed.append((name, f"{o.path or name}: the fit gave non-finite values (check the calibration "
-                                 "and the marker positions)"))
-            continue
-        results[name] = r
+    results, failed = _fit_all(model, obs, sigma, tru)
+    failed = bad_images + failed
     sens = {}
     if sensitivity:
         from camchar.pose.sensitivity import sensitivity_report
@@ -146,6 +108,59 @@ def pose(
         for n, e in failed:
             info(f"[yellow]rejected[/] {n}: {e}")
         raise typer.Exit(EXIT_PARTIAL)
+
+
+def _observations(avi1, pixels, images, geometry, model, labelling, sigma):
+    """Every image's marker observations (``{image: Observation}``), the LED finding of each
+    image searched, and the images whose LEDs could not be found (``(name, reason)``)."""
+    from camchar.calib.formats.avi1 import read_avi1
+    from camchar.pose.observations import load_pixels, observation_from_avi1
+
+    obs, found, bad_images = {}, {}, []
+    for p in avi1 or []:
+        o = observation_from_avi1(read_avi1(p), geometry)
+        if o.image in obs:
+            o.image = str(p)
+        obs[o.image] = o
+    if pixels:
+        obs.update(load_pixels(pixels, geometry))
+    if images:
+        from camchar.pose.labelling import IMAGE_SUFFIXES, observation_from_image
+
+        if not images.is_dir():
+            raise InputError("not a folder", images)
+        files_ = sorted(p for p in images.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        if not files_:
+            raise InputError("no images (png, jpg, bmp, tif) in this folder", images)
+        for p in progress(files_, total=len(files_), description="LEDs"):
+            try:
+                o, inf = observation_from_image(p, model, geometry, labelling, sigma)
+            except InputError as e:
+                bad_images.append((p.stem, str(e)))
+                continue
+            obs[o.image] = o
+            found[o.image] = inf
+    return obs, found, bad_images
+
+
+def _fit_all(model, obs: dict, sigma: float, tru: dict):
+    """The pose of every observation: ``({image: PoseResult}, [(image, reason) of the failed]``)."""
+    from camchar.pose.fit import fit_pose
+
+    results, failed = {}, []
+    for name, o in progress(list(obs.items()), total=len(obs), description="pose"):
+        try:
+            r = fit_pose(model, o.xyz, o.pixels, sigma_rad=sigma, start_xyz=tru.get(name),
+                         labels=o.labels, source=o.path or name)
+        except InputError as e:
+            failed.append((name, str(e)))
+            continue
+        if not _finite(r):
+            failed.append((name, f"{o.path or name}: the fit gave non-finite values (check the calibration "
+                                 "and the marker positions)"))
+            continue
+        results[name] = r
+    return results, failed
 
 
 def _check_options(sigma, camera, out) -> None:

@@ -226,6 +226,32 @@ class _Checks:
         return bool(np.min(np.linalg.norm(px[pairs[:, 0]] - px[pairs[:, 1]], axis=1)) >= self.min_spacing_px)
 
 
+def _board_geometry(board: Board):
+    """What the pose checks need of ``board``: its features, the points that must be seen (the
+    outer squares and a bit of white), the sheet's corners, neighbouring feature pairs, the
+    features' centre and the seen region's diagonal (m)."""
+    feats = board.object_points()
+    x0, x1, y0, y1 = sheet_bounds(board)
+    centre_b = np.array([(feats[:, 0].min() + feats[:, 0].max()) / 2, (feats[:, 1].min() + feats[:, 1].max()) / 2,
+                         0.0])
+    s = float(board.spacing_m)
+    # the outer squares (and a bit of white) must be seen for a detector to close the grid
+    pad = s if board.pattern in ("chessboard", "charuco") else 0.75 * s
+    fx0, fx1 = feats[:, 0].min() - pad, feats[:, 0].max() + pad
+    fy0, fy1 = feats[:, 1].min() - pad, feats[:, 1].max() + pad
+    gx, gy = np.meshgrid(np.linspace(fx0, fx1, 12), np.linspace(fy0, fy1, 9))
+    keep_in = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+    sheet = np.array([[x0, y0, 0], [x1, y0, 0], [x0, y1, 0], [x1, y1, 0]], dtype=float)
+    board_diag = float(np.hypot(fx1 - fx0, fy1 - fy0))
+    # neighbour pairs for the spacing check
+    right = np.arange(board.n_points).reshape(board.rows, board.cols)
+    pairs = np.concatenate([
+        np.column_stack([right[:, :-1].ravel(), right[:, 1:].ravel()]),
+        np.column_stack([right[:-1, :].ravel(), right[1:, :].ravel()]),
+    ])
+    return feats, keep_in, sheet, pairs, centre_b, board_diag
+
+
 def sample_poses(
     camera: CameraModel,
     board: Board,
@@ -284,29 +310,9 @@ def sample_poses(
     rng = np.random.default_rng(seed)
     w, h = camera.image_size
     circle = _image_circle(camera)
-    feats = board.object_points()
-    x0, x1, y0, y1 = sheet_bounds(board)
-    centre_b = np.array([(feats[:, 0].min() + feats[:, 0].max()) / 2, (feats[:, 1].min() + feats[:, 1].max()) / 2, 0.0])
-    s = float(board.spacing_m)
-    if board.pattern in ("chessboard", "charuco"):
-        # The outer squares (and a bit of white) must be seen for a detector to close the grid.
-        fx0, fx1, fy0, fy1 = feats[:, 0].min() - s, feats[:, 0].max() + s, feats[:, 1].min() - s, feats[:, 1].max() + s
-    else:
-        fx0, fx1, fy0, fy1 = (feats[:, 0].min() - 0.75 * s, feats[:, 0].max() + 0.75 * s,
-                              feats[:, 1].min() - 0.75 * s, feats[:, 1].max() + 0.75 * s)
-    gx, gy = np.meshgrid(np.linspace(fx0, fx1, 12), np.linspace(fy0, fy1, 9))
-    keep_in = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
-    sheet = np.array([[x0, y0, 0], [x1, y0, 0], [x0, y1, 0], [x1, y1, 0]], dtype=float)
-    board_diag = float(np.hypot(fx1 - fx0, fy1 - fy0))
+    feats, keep_in, sheet, pairs, centre_b, board_diag = _board_geometry(board)
     f_px = _rough_focal_px(camera)
     img_diag = float(np.hypot(w, h)) if circle is None else min(float(np.hypot(w, h)), 2 * circle[1])
-    # neighbour pairs for the spacing check
-    n = board.cols
-    right = np.arange(board.n_points).reshape(board.rows, n)
-    pairs = np.concatenate([
-        np.column_stack([right[:, :-1].ravel(), right[:, 1:].ravel()]),
-        np.column_stack([right[:-1, :].ravel(), right[1:, :].ravel()]),
-    ])
     checks = _Checks(camera, feats, keep_in, sheet, pairs, circle, margin_px, min_spacing_px,
                      sheet_in_field=aim == "optical-axis")
 
