@@ -50,10 +50,11 @@ def test_report_has_sections_tables_and_the_files_numbers(results_dir, tmp_path)
     assert "Views: 6 found, 5 used" in text and "no chessboard found" in text
     # warnings from the file, and the poly model's own warning
     assert "image corners not covered" in text and "first order cannot follow" in text
-    # the imagecal file printed verbatim (spacing kept, so compare whitespace-normalised lines)
+    # the imagecal files: the recommended model's printed verbatim, the others listed by name
+    # (the recommended heikkila has none here, so poly1's is listed)
+    assert "poly1.imagecal.txt" in text and "The other models' files" in text
     imagecal = (results_dir / "calibration" / "poly1.imagecal.txt").read_text()
-    for line in imagecal.splitlines():
-        assert re.sub(r"\s+", " ", line).strip() in text
+    assert not all(re.sub(r"\s+", " ", line).strip() in text for line in imagecal.splitlines() if line.strip())
     # sections without data name the command that fills them
     assert "camchar colour" in text and "camchar led choose" in text
 

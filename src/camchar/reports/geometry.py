@@ -168,6 +168,8 @@ FIGURE_NOTES = [
     "Projection uncertainty: the worst-direction standard deviation (px) of a point at the working distance (the "
     "median board distance), from the fit's intrinsics and board poses jointly (mrcal's mean-frames method), as "
     "stored in calibration.json.",
+    "Imagecal error (recommended model): how far the rays of the Mfitvid file written for it are from the model's, "
+    "in pixels, over the whole image (the file's header gives its maximum and RMS).",
 ]
 
 
@@ -181,8 +183,43 @@ def _residual_panels(fit: StoredFit) -> list[str]:
 
 
 def _map_panels(cr: CalibrationSet, fit: StoredFit) -> list[str]:
+    recommended = cr.cal.recommended is not None and cr.cal.recommended.model == fit.name
+    imagecal = recommended and fit.camera.name != "poly" and bool(fit.files.get("imagecal"))
     return (["distortion"] + (["az", "el"] if fit.camera.name == "poly" else [])
-            + (["diff"] if reference_model(cr, fit.name) else []) + (["unc"] if fit.uncertainty is not None else []))
+            + (["diff"] if reference_model(cr, fit.name) else []) + (["unc"] if fit.uncertainty is not None else [])
+            + (["imagecal"] if imagecal else []))
+
+
+def imagecal_error_map(model, poly, step: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """``(grid (M, 2), error (M,) px)``: how far the rays of the angle polynomial ``poly`` (an
+    imagecal file) are from ``model``'s at each pixel of a grid, as pixels there (the angle
+    between the rays over the angle one pixel spans, as the file's header figures)."""
+    from camchar.calib.formats.imagecal import ray_angle
+
+    g = model.pixel_grid(step)
+    rays = model.unproject(g)
+    one_px = np.sqrt(ray_angle(model.unproject(g + [1.0, 0.0]), rays) * ray_angle(model.unproject(g + [0.0, 1.0]),
+                                                                                    rays))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return g, ray_angle(poly.unproject(g), rays) / one_px
+
+
+def _panel_imagecal(doc, ax, cr, fit):
+    from camchar.calib.formats.imagecal import read_imagecal
+
+    f = fit.files["imagecal"]
+    try:
+        poly = read_imagecal(cr.path.parent / f).cameras[0]
+    except Exception as e:  # noqa: BLE001 - the panel says why instead of taking the report down
+        ax.set_axis_off()
+        ax.set_title(f"{f}: not readable ({e})", fontsize=6)
+        return
+    g, err = imagecal_error_map(fit.camera, poly)
+    mm = F.draw_scalar_map(ax, g, err, cr.image_size, label="imagecal error (px)", cmap="cividis",
+                           vmax=float(np.nanpercentile(err, 95)))
+    doc.fig.colorbar(mm, ax=ax, shrink=0.8)
+    ax.set_title(f"{f}: order {poly.order} error (px)\nmedian {fmt_px(float(np.nanmedian(err)))}, "
+                 f"max {fmt_px(float(np.nanmax(err)))}", fontsize=6.5)
 
 
 def _draw_panels(doc, cr: CalibrationSet, fit: StoredFit, panels: list[str], row_h: float, ncols: int = 3) -> None:
@@ -264,7 +301,7 @@ def _panel_unc(doc, ax, cr, fit):
 #: Panel name -> function(doc, ax, calibration set, fit) drawing it.
 _PANELS = {"vectors": _panel_vectors, "hist": _panel_hist, "per_view": _panel_per_view,
            "distortion": _panel_distortion, "az": _panel_angle(0), "el": _panel_angle(1), "diff": _panel_diff,
-           "unc": _panel_unc}
+           "unc": _panel_unc, "imagecal": _panel_imagecal}
 
 
 def _stem(name: str) -> str:
