@@ -159,20 +159,9 @@ def synthetic_data(model: CameraModel, board, poses: np.ndarray, noise_px: float
 
 # --- residuals and Jacobians --------------------------------------------------------------
 def _angle_parts(pc):
-    from camchar.calib.polyangle import angles_from_rays
+    from camchar.calib.polyangle import angles_jacobian_from_rays
 
-    ang = angles_from_rays(pc)
-    x, y, z = pc.T
-    rho2 = x * x + z * z
-    rho = np.sqrt(rho2)
-    r2 = rho2 + y * y
-    d = np.zeros((pc.shape[0], 2, 3))
-    d[:, 0, 0] = z / rho2
-    d[:, 0, 2] = -x / rho2
-    d[:, 1, 0] = y * x / (rho * r2)
-    d[:, 1, 1] = -rho / r2
-    d[:, 1, 2] = y * z / (rho * r2)
-    return ang, d
+    return angles_jacobian_from_rays(pc)
 
 
 def _residual_blocks(model, poses, data, kind):

@@ -42,7 +42,8 @@ import numpy as np
 from camchar.calib.model import CameraModel, register_model
 from camchar.errors import InputError
 
-__all__ = ["PolyAngle", "monomial_exponents", "n_monomials", "rays_from_angles", "angles_from_rays"]
+__all__ = ["PolyAngle", "monomial_exponents", "n_monomials", "rays_from_angles", "angles_from_rays",
+           "angles_jacobian_from_rays"]
 
 
 def n_monomials(order: int) -> int:
@@ -90,6 +91,32 @@ def angles_from_rays(rays: np.ndarray) -> np.ndarray:
     """``(..., 2)`` azimuth and inclination (radians) of camera-frame rays."""
     x, y, z = rays[..., 0], rays[..., 1], rays[..., 2]
     return np.stack([np.arctan2(x, z), np.arctan2(-y, np.hypot(x, z))], axis=-1)
+
+
+def angles_jacobian_from_rays(rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Azimuth and inclination ``(N, 2)`` of rays ``(N, 3)`` and their derivatives with respect
+    to the ray ``(N, 2, 3)`` (the ray need not be a unit vector).
+
+    Examples
+    --------
+    >>> r = np.array([[0.3, -0.2, 1.0]])
+    >>> ang, d = angles_jacobian_from_rays(r)
+    >>> h = 1e-7
+    >>> fd = (angles_from_rays(r + [[h, 0, 0]]) - angles_from_rays(r - [[h, 0, 0]])) / (2 * h)
+    >>> bool(np.allclose(d[:, :, 0], fd))
+    True
+    """
+    x, y, z = np.asarray(rays, dtype=float).reshape(-1, 3).T
+    rho2 = x * x + z * z
+    rho = np.sqrt(rho2)
+    r2 = rho2 + y * y
+    d = np.zeros((x.size, 2, 3))
+    d[:, 0, 0] = z / rho2
+    d[:, 0, 2] = -x / rho2
+    d[:, 1, 0] = y * x / (rho * r2)
+    d[:, 1, 1] = -rho / r2
+    d[:, 1, 2] = y * z / (rho * r2)
+    return angles_from_rays(rays), d
 
 
 @register_model
@@ -224,16 +251,7 @@ class PolyAngle(CameraModel):
         px = self._project(pts, self._p)
         ang, d_px, d_par = self.angles_jacobian(px)
         inv = np.linalg.inv(d_px)
-        x, y, z = pts.T
-        rho2 = x * x + z * z
-        rho = np.sqrt(rho2)
-        r2 = rho2 + y * y
-        d_t = np.zeros((pts.shape[0], 2, 3))
-        d_t[:, 0, 0] = z / rho2
-        d_t[:, 0, 2] = -x / rho2
-        d_t[:, 1, 0] = y * x / (rho * r2)
-        d_t[:, 1, 1] = -rho / r2
-        d_t[:, 1, 2] = y * z / (rho * r2)
+        _, d_t = angles_jacobian_from_rays(pts)
         d_pts = np.einsum("nij,njk->nik", inv, d_t)
         d_params = -np.einsum("nij,njk->nik", inv, d_par)
         return px, d_pts, d_params
