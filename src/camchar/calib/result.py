@@ -127,6 +127,11 @@ class FitResult:
     imagecal_approximation: list | None = None
 
     @property
+    def rt_cam_board(self) -> np.ndarray:
+        """``(V, 6)`` pose of each view, board frame to camera frame (mrcal's name; the array ``poses``)."""
+        return self.poses
+
+    @property
     def param_std(self) -> np.ndarray:
         sd = np.sqrt(np.abs(np.diag(self.cov)))
         sd[~self.free] = np.nan
