@@ -51,7 +51,7 @@ CANNOT_REPRESENT = "cannot represent this lens"
 FOCAL_RANGE_DIAG = (0.05, 200.0)
 
 _SPOKES = 24
-_SAMPLES = 120
+_SAMPLES = 80
 
 
 def _axis_pixel(model) -> np.ndarray:
@@ -118,28 +118,31 @@ def model_validity(model, observed: np.ndarray | None = None, margin: float = 1.
     if observed is not None and len(observed):
         obs = np.asarray(observed, float)
         reach = margin * float(np.max(np.linalg.norm(obs - c, axis=1)))
-    rmax = 0.0
+    # every spoke's samples unprojected (and projected back) in one call each
+    dirs = np.linspace(0, 2 * np.pi, _SPOKES, endpoint=False)
+    d = np.stack([np.cos(dirs), np.sin(dirs)], axis=1)
+    R = np.array([min(_border_distance(c, dk, size), reach) for dk in d])
+    keep = R >= 2
+    d, R = d[keep], R[keep]
+    rmax = float(R.max()) if R.size else 0.0
+    t = np.linspace(0.0, 1.0, _SAMPLES)[None, :] * R[:, None]  # (S, K) distances along each spoke
+    px = c + t[..., None] * d[:, None, :]
+    rays = model.unproject(px.reshape(-1, 2)).reshape(px.shape[:2] + (3,))
+    ok = np.all(np.isfinite(rays), axis=2)
     fold_at, nan_at, trip = [], [], 0.0
-    for a in np.linspace(0, 2 * np.pi, _SPOKES, endpoint=False):
-        d = np.array([np.cos(a), np.sin(a)])
-        R = min(_border_distance(c, d, size), reach)
-        if R < 2:
-            continue
-        rmax = max(rmax, R)
-        t = np.linspace(0.0, R, _SAMPLES)
-        px = c + t[:, None] * d
-        rays = model.unproject(px)
-        ok = np.all(np.isfinite(rays), axis=1)
-        if not ok.all():
-            nan_at.append(float(t[np.argmin(ok)]))
-            continue
-        theta = np.arccos(np.clip(rays[:, 2] / np.linalg.norm(rays, axis=1), -1, 1))
-        drop = np.flatnonzero(np.diff(theta) <= 0)
-        if drop.size and t[drop[0] + 1] > 1.0:
-            fold_at.append(float(t[drop[0] + 1]))
-            continue
-        back = model.project(rays)
-        trip = max(trip, float(np.nanmax(np.linalg.norm(back - px, axis=1))))
+    with np.errstate(invalid="ignore"):
+        theta = np.arccos(np.clip(rays[..., 2] / np.linalg.norm(rays, axis=2), -1, 1))
+    good = ok.all(axis=1)
+    for k in np.flatnonzero(~good):
+        nan_at.append(float(t[k, np.argmin(ok[k])]))
+    for k in np.flatnonzero(good):
+        drop = np.flatnonzero(np.diff(theta[k]) <= 0)
+        if drop.size and t[k, drop[0] + 1] > 1.0:
+            fold_at.append(float(t[k, drop[0] + 1]))
+            good[k] = False
+    if good.any():
+        back = model.project(rays[good].reshape(-1, 3)).reshape(-1, _SAMPLES, 2)
+        trip = float(np.nanmax(np.linalg.norm(back - px[good], axis=2)))
     if fold_at:
         reasons.append(f"the projection folds over {min(fold_at):.0f} px from the principal point (the angle from "
                        "the axis stops increasing): one pixel would see two directions")

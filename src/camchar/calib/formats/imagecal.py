@@ -361,6 +361,21 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0,
     """
     if order < 1:
         raise InputError(f"polynomial order must be at least 1, got {order}")
+    # export asks for the same fit twice (choosing the order, then writing the file)
+    key = (repr(model.to_dict()), int(order), float(step_px),
+           None if covered is None else np.asarray(covered, float).tobytes())
+    if key not in _FIT_CACHE:
+        while len(_FIT_CACHE) >= 8:
+            _FIT_CACHE.pop(next(iter(_FIT_CACHE)))
+        _FIT_CACHE[key] = _fit_polyangle(model, order, step_px, covered)
+    poly, err = _FIT_CACHE[key]
+    return poly, dict(err)
+
+
+_FIT_CACHE: dict = {}
+
+
+def _fit_polyangle(model: CameraModel, order: int, step_px: float, covered) -> tuple[PolyAngle, dict]:
     w, h = model.image_size
     if isinstance(model, PolyAngle) and model.order <= order:
         return model, {"order": model.order, "n_terms": model.n_terms, "n_samples": 0,
