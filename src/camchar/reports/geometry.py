@@ -145,21 +145,24 @@ def _geometry_model(doc, cr: CalibrationSet, fit: StoredFit, full: bool) -> None
         _draw_panels(doc, cr, fit, res_p, 2.7, ncols=2)
         _draw_panels(doc, cr, fit, [p for p in panels if p == "per_view"], 1.9, ncols=1)
         _draw_panels(doc, cr, fit, [p for p in panels if p not in res_p and p != "per_view"], 2.45)
-    else:  # compact: no residual arrows (the histogram and per-view RMS say how it fits)
-        _draw_panels(doc, cr, fit, [p for p in panels if p != "vectors"], 2.3)
+    else:  # compact: how it fits and how it differs from the recommended one, no arrows or angle maps
+        _draw_panels(doc, cr, fit, [p for p in panels if p in COMPACT_PANELS], 2.3)
     if fit.uncertainty_error:
         doc.paragraph(f"Projection uncertainty: not available ({fit.uncertainty_error}).", size=7, color="0.35")
     elif fit.uncertainty is None:
         doc.paragraph("Projection uncertainty: not stored for this model.", size=7, color="0.35")
 
 
+#: The panels of a model that is not the recommended one.
+COMPACT_PANELS = ("hist", "per_view", "diff", "unc")
+
 #: The figure captions, said once at the top of the section.
 FIGURE_NOTES = [
     "Residual vectors (recommended model only): observed minus predicted at each feature, magnified (factor in the "
     "title; colour = length in px). Histogram: the x and y residual components.",
     "Per-view RMS (px) after outlier rejection; red = view holding rejected outliers; dashed = median.",
-    "Distortion: displacement of the model's pixels from a pinhole with the same optical axis and focal length "
-    "(arrows scaled to the grid; contours in px).",
+    "Distortion (recommended model only): displacement of the model's pixels from a pinhole with the same optical "
+    "axis and focal length (arrows scaled to the grid; contours in px).",
     "Azimuth and inclination (polynomial angle models): each pixel's ray angles, the Mfitvid angle maps.",
     "Difference: reprojection difference to the recommended model (or the best non-polynomial one) after the best "
     "rotation fitted where there were observations (mrcal's 'diff'; hatched: cells no view reached; colour scale "
