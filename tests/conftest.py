@@ -1,10 +1,18 @@
-"""Shared fixtures: where the real photo sets are, and a helper to skip when absent."""
+"""Shared fixtures: where the real photo sets are, and a helper to skip when absent. Under CI the
+property tests draw the same examples every run (a run that fails must fail again, with the
+same example, for whoever looks at it)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 REPO = Path(__file__).resolve().parents[1]
 REAL_DATA = REPO.parent / "shared" / "data" / "real"

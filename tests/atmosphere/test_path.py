@@ -66,8 +66,11 @@ def test_transmittance_monotonic_in_range(r1, r2, h, lam):
     assert transmittance(lam, b, h).transmittance <= transmittance(lam, a, h).transmittance + 1e-15
 
 
+# Below the tropopause (11 km, USSA 1976) and short of the near-infrared water bands. Above it the
+# stratospheric aerosol layer makes Elterman's red and near-infrared extinction rise again
+# (760-920 nm from 11 km), and at 960-1000 nm it already does from 7 km.
 @settings(max_examples=30, deadline=None)
-@given(h1=st.floats(0.0, 18.0), h2=st.floats(0.0, 18.0), lam=st.floats(360.0, 1000.0))
+@given(h1=st.floats(0.0, 11.0), h2=st.floats(0.0, 11.0), lam=st.floats(360.0, 920.0))
 def test_extinction_decreases_with_altitude_in_the_troposphere(h1, h2, lam):
     lo, hi = sorted((h1, h2))
     assert transmittance(lam, 1000.0, hi).transmittance >= transmittance(lam, 1000.0, lo).transmittance - 1e-12
