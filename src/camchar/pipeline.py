@@ -158,7 +158,7 @@ def fit_and_export(prep, folder: Path, workers: int = 2, meanwhile: Callable[[],
     """Fit every model of ``prep.models`` and write its files into ``folder``, one worker process
     per model (``meanwhile`` runs here); the run's ``CalibrationResult``, each fit's ``files``
     set and the files that could not be written among its warnings."""
-    from camchar.calib.calibrate import assemble, fit_model, follow_up_models
+    from camchar.calib.calibrate import assemble, fit_model, fit_rounds
     from camchar.calib.export import export_fit
 
     def one(name):  # in a worker
@@ -166,15 +166,14 @@ def fit_and_export(prep, folder: Path, workers: int = 2, meanwhile: Callable[[],
         errors = export_fit(fr, folder)[1] if fr is not None else []
         return fr, warning, errors
 
-    def outcomes():
-        return {n: g if isinstance(g, WorkerDied) else g[:2] for n, g in got.items()}
+    first = [meanwhile]  # runs beside the first round only
 
-    got = dict(zip(prep.models, fork_map(one, prep.models, workers, meanwhile)))
-    todo = follow_up_models(prep, outcomes())  # a wide lens: the next polynomial order, while it pays
-    while todo:
-        got.update(zip(todo, fork_map(one, todo, workers)))
-        todo = follow_up_models(prep, outcomes())
-    res = assemble(prep, outcomes())
+    def fit_many(names):
+        return fork_map(one, names, workers, first.pop() if first else None)
+
+    # a wide lens may add rounds: the next polynomial order, while it pays
+    got = fit_rounds(prep, fit_many)
+    res = assemble(prep, {n: g if isinstance(g, WorkerDied) else g[:2] for n, g in got.items()})
     for name, g in got.items():
         if not isinstance(g, WorkerDied) and name in res.fits:
             res.warnings.extend(g[2])

@@ -54,9 +54,9 @@ from camchar.calib.validity import CANNOT_REPRESENT, model_validity
 from camchar.errors import InputError
 from camchar.parallel import WorkerDied, fork_map
 
-__all__ = ["calibrate", "prepare", "fit_model", "follow_up_models", "assemble", "selection_lines", "Prepared", "FITS",
-           "DEFAULT_MODELS", "ALL_MODELS", "parse_models", "finish_fit", "screening_model", "lens_is_wide",
-           "radial_structure_px"]
+__all__ = ["calibrate", "prepare", "fit_model", "follow_up_models", "fit_rounds", "assemble", "selection_lines",
+           "Prepared", "FITS", "DEFAULT_MODELS", "ALL_MODELS", "parse_models", "finish_fit", "screening_model",
+           "lens_is_wide", "radial_structure_px"]
 
 #: Outlier threshold in robust sigmas (per coordinate; 5 sigma: ~4e-6 false drops per point).
 OUTLIER_K = 5.0
@@ -640,12 +640,21 @@ def calibrate(data: CalibData, models=None, rejected: list[dict] | None = None,
         Fewer than three usable views, or geometry from which nothing can be determined.
     """
     prep = prepare(data, models, rejected, cross_validate, n_views_total, opts, auto)
+    return assemble(prep, fit_rounds(prep, lambda names: fork_map(lambda n: fit_model(prep, n), names, workers)))
+
+
+def fit_rounds(prep: Prepared, fit_many: Callable[[list[str]], list]) -> dict:
+    """``{name: outcome}`` of ``prep.models`` and then of :func:`follow_up_models`, round by round.
+
+    ``fit_many(names)`` returns each name's outcome in order: a tuple whose first item is the
+    :class:`FitResult` or None (:func:`fit_model`'s, perhaps with more items after it), or a
+    :class:`~camchar.parallel.WorkerDied`."""
     outcomes: dict = {}
     todo = list(prep.models)
     while todo:
-        outcomes.update(zip(todo, fork_map(lambda name: fit_model(prep, name), todo, workers)))
+        outcomes.update(zip(todo, fit_many(todo)))
         todo = follow_up_models(prep, outcomes)
-    return assemble(prep, outcomes)
+    return outcomes
 
 
 #: Up to this many models every pair is compared; beyond, each model with the recommended one.
