@@ -201,13 +201,10 @@ def _views(res) -> tuple[str, str]:
 
 
 def stages(s: RealSet, out: Path) -> list[tuple[str, float]]:
-    """Where camchar's time goes, stage by stage, with the library calls the CLI makes."""
-    from camchar.calib.calibrate import calibrate
-    from camchar.calib.export import export_fit
-    from camchar.calib.inputs import from_detections
-    from camchar.calib.names import parse_models
-    from camchar.detect import detect_images, save_detections
+    """Where camchar's time goes: detection CPU per image (one thread), then one run of the
+    pipeline the CLI runs (:func:`camchar.pipeline.run_calibration`), stage by stage."""
     from camchar.detect.board import detect_board
+    from camchar.pipeline import run_calibration
 
     t = []
     cv2.setNumThreads(1)
@@ -219,24 +216,14 @@ def stages(s: RealSet, out: Path) -> list[tuple[str, float]]:
         detect_board(g, s.board)
     t.append(("detect (CPU per image, one thread)", (time.process_time() - c0) / len(s.files)))
     cv2.setNumThreads(-1)
-    w0 = time.perf_counter()
-    dets = detect_images(s.files, s.board, workers=2, executor="process")
-    t.append(("read + detect, 2 worker processes (wall)", time.perf_counter() - w0))
-    w0 = time.perf_counter()
-    data, rejected = from_detections(dets, str(s.folder))
-    t.append(("detections -> calibration data", time.perf_counter() - w0))
-    w0 = time.perf_counter()
-    res = calibrate(data, parse_models(None), rejected=rejected, n_views_total=len(dets.views), workers=2)
-    t.append(("fits + diagnostics + cross-validation, 2 workers (wall)", time.perf_counter() - w0))
-    for name, fr in res.fits.items():
+    run = run_calibration([str(f) for f in s.files], out / "stages", board=s.board, workers=2, force=True)
+    names = {"inputs": "read + detect, 2 worker processes (wall)",
+             "prepare": "Heikkila's fit and the outlier screening (wall)",
+             "fits": "every other model: fit, diagnostics, cross-validation, files; 2 workers (wall)",
+             "save": "calibration.json (wall)", "commit": "results folder swapped in (wall)"}
+    t += [(names.get(k, k), v) for k, v in run.timings_s.items()]
+    for name, fr in run.result.fits.items():
         t.append((f"  {name} fit (its worker's time)", fr.fit_time_s))
-    out.mkdir(parents=True, exist_ok=True)
-    w0 = time.perf_counter()
-    for fr in res.fits.values():
-        export_fit(fr, out)
-    save_detections(out / "detections.json", dets, force=True)
-    res.save(out / "calibration.json", force=True)
-    t.append(("model files + detections.json + calibration.json (serial)", time.perf_counter() - w0))
     return t
 
 

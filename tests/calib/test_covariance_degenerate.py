@@ -5,7 +5,6 @@ non-finite entries and numpy's SVD did not converge, which stopped the whole cal
 """
 
 import numpy as np
-import scipy.sparse as sp
 
 from camchar.calib import PinholeBrown, bundle
 
@@ -14,12 +13,12 @@ def test_non_finite_jacobian_gives_nan_covariance(monkeypatch):
     cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0)
     n_free = cam.params.size + 6
 
-    def evaluate(model, poses, data, kind, free):
+    def normal_matrix(model, poses, data, kind, free):
         J = np.ones((40, n_free))
         J[3, 2] = np.nan
-        return np.full(40, 0.1), sp.csr_matrix(J), None
+        return np.full((20, 2), 0.1), J.T @ J
 
-    monkeypatch.setattr(bundle, "evaluate", evaluate)
+    monkeypatch.setattr(bundle, "normal_matrix", normal_matrix)
     cov, sigma2, cond = bundle.covariance(cam, np.zeros((1, 6)), None, "pixel")
     assert cov.shape == (cam.params.size, cam.params.size) and np.all(np.isnan(cov))
     assert cond == float("inf") and np.isfinite(sigma2)

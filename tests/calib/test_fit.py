@@ -36,15 +36,50 @@ def test_pose_jacobian_matches_finite_differences():
         np.testing.assert_allclose(d[:, :, j], (fa - fb) / 2e-6, atol=1e-7)
 
 
-def test_schur_and_sparse_solvers_agree():
+def test_joint_schur_and_sparse_solvers_agree():
     data, poses = make_data(HEIK_CAM, 8, 0.2, seed=3)
     start = HEIK_CAM.with_params(HEIK_CAM.params * [1.02, 1.02, 1, 1, 0, 0, 0, 0, 0])
-    a, pa, ia = fit_bundle(start, poses, data, free=HEIKKILA_FREE, method="schur")
-    b, pb, ib = fit_bundle(start, poses, data, free=HEIKKILA_FREE, method="sparse")
-    assert ia["cost"] == pytest.approx(ib["cost"], rel=1e-7)
+    a, pa, ia = fit_bundle(start, poses, data, free=HEIKKILA_FREE, method="joint")
+    b, pb, ib = fit_bundle(start, poses, data, free=HEIKKILA_FREE, method="schur")
+    c, pc, ic = fit_bundle(start, poses, data, free=HEIKKILA_FREE, method="sparse")
+    assert (ia["method"], ia["status"]) == ("joint", 1)
+    assert ia["cost"] == pytest.approx(ib["cost"], rel=1e-9)
+    assert ib["cost"] == pytest.approx(ic["cost"], rel=1e-7)
     cov, _, _ = covariance(a, pa, data, "pixel", HEIKKILA_FREE)
     sd = np.sqrt(np.diag(cov))[:8]
-    assert np.all(np.abs(a.params[:8] - b.params[:8]) < 0.02 * sd)
+    assert np.all(np.abs(a.params[:8] - b.params[:8]) < 1e-3 * sd)
+    assert np.all(np.abs(b.params[:8] - c.params[:8]) < 0.02 * sd)
+    np.testing.assert_allclose(pa, pb, atol=1e-7)
+
+
+def test_joint_solver_on_angle_residuals_of_a_lens_outside_the_family():
+    """A polynomial angle model fitted to an equisolid 150 deg lens: the joint LM reaches the
+    optimum the variable-projection solver finds."""
+    from camchar.synth.lenses import RadialLens
+
+    lens = RadialLens((800, 600), "equisolid", 260.0, 261.0, 404.0, 297.0)
+    data, poses = make_data(lens, 10, 0.2, seed=4)
+    heik = calibrate_heikkila1997(data)
+    a = fit_polyangle(data, 3, start=(heik.model, heik.poses))
+    sa = a.extra["solver"]
+    assert sa["method"] == "joint" and sa["status"] == 1
+    seed_model = a.model.with_params(a.model.params * 1.01)
+    b, pb, ib = fit_bundle(seed_model, a.poses, data, "angle", a.free, method="schur")
+    assert sa["cost"] == pytest.approx(ib["cost"], rel=1e-6)
+
+
+def test_joint_solver_hands_over_when_it_runs_out_of_steps(monkeypatch):
+    """Stopped short (here after two steps), the fit goes on with variable projection from
+    where it stopped and still reaches the optimum."""
+    import camchar.calib.bundle as B
+
+    data, poses = make_data(HEIK_CAM, 8, 0.2, seed=3)
+    start = HEIK_CAM.with_params(HEIK_CAM.params * [1.05, 1.05, 1, 1, 0, 0, 0, 0, 0])
+    ref, _, iref = fit_bundle(start, poses, data, free=HEIKKILA_FREE)
+    monkeypatch.setattr(B, "LM_MAX_ITERS", 2)
+    m, _, info = B.fit_bundle(start, poses, data, free=HEIKKILA_FREE, max_nfev=1)
+    assert info["method"] == "schur"
+    assert info["cost"] == pytest.approx(iref["cost"], rel=1e-5)  # MINPACK stops a little sooner
 
 
 def test_heikkila_recovers_truth_within_its_uncertainty():

@@ -7,11 +7,12 @@ components ``((az_o - az_p) cos el_p, el_o - el_p)`` whose norm is the angle bet
 
 The Jacobian is analytic (each model's ``project_jacobian`` chained with the pose derivative of
 Gallego and Yezzi 2015) and block-sparse: a point's two rows touch the free model parameters
-and the six parameters of its own view only. :func:`fit_bundle` exploits the blocks by
-eliminating the poses (Schur complement / variable projection) and runs
-``scipy.optimize.least_squares`` (Levenberg-Marquardt) on the camera parameters; the full
-sparse Jacobian (CSR, :func:`evaluate`) gives the covariance, and ``method="sparse"`` solves
-with it directly.
+and the six parameters of its own view only. :func:`fit_bundle` exploits the blocks: its
+Levenberg-Marquardt steps in the camera parameters and all poses at once, each step solved
+through the reduced camera system (the poses eliminated by their Schur complement), with
+variable projection under ``scipy.optimize.least_squares`` as the fallback; the normal matrix
+built from the same blocks (:func:`normal_matrix`) gives the covariance, and the full sparse
+Jacobian (CSR, :func:`evaluate`) is there for ``method="sparse"``.
 
 Uncertainties follow from the Jacobian at the optimum: ``cov = s^2 (J^T J)^-1`` with
 ``s^2 = SSR / (m - n)`` (residual variance), marginalised over the poses.
@@ -43,14 +44,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.optimize import least_squares
 
 from camchar.calib.geometry import transform_jacobian, transform_points
 from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 
-__all__ = ["CalibData", "Fitted", "evaluate", "fit_bundle", "covariance", "synthetic_data", "fit_poses"]
+__all__ = ["CalibData", "Fitted", "evaluate", "residuals", "normal_matrix", "fit_bundle", "covariance",
+           "synthetic_data", "fit_poses"]
 
 
 @dataclass
@@ -189,6 +189,8 @@ def _residual_blocks(model, poses, data, kind):
 
 
 def _sparse_jacobian(d_par, d_pose, view, n_views):
+    import scipy.sparse as sp  # only the sparse solver and evaluate() need it
+
     n, _, P = d_par.shape
     nnz_row = P + 6
     rows = 2 * n
@@ -211,6 +213,52 @@ def evaluate(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str =
     r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
     J = _sparse_jacobian(d_par[:, :, free], d_pose, data.view, data.n_views)
     return r.reshape(-1), J, r
+
+
+def residuals(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:
+    """The ``(N, 2)`` residuals of :func:`evaluate` without their Jacobian.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from camchar.calib import PinholeBrown
+    >>> from camchar.targets import Board
+    >>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0)
+    >>> poses = np.array([[0.1, -0.2, 0.0, -0.1, -0.07, 0.6], [-0.2, 0.1, 0.1, -0.1, -0.07, 0.7]])
+    >>> data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses)
+    >>> r = residuals(cam.with_params(cam.params + [1, 0, 0, 0, 0, 0, 0, 0, 0]), poses, data)
+    >>> bool(np.allclose(r, evaluate(cam.with_params(cam.params + [1, 0, 0, 0, 0, 0, 0, 0, 0]), poses, data)[2]))
+    True
+    """
+    pc = transform_points(poses, data.view, data.object_points)
+    if kind == "pixel":
+        return model.project(pc) - data.pixels
+    if kind == "angle":
+        from camchar.calib.polyangle import angles_from_rays
+
+        ang_o, ang_p = model.angles(data.pixels), angles_from_rays(pc)
+        daz = np.angle(np.exp(1j * (ang_o[:, 0] - ang_p[:, 0])))
+        return np.stack([daz * np.cos(ang_p[:, 1]), ang_o[:, 1] - ang_p[:, 1]], axis=-1)
+    raise InputError(f"unknown residual kind {kind!r}")
+
+
+def normal_matrix(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel",
+                  free: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The ``(N, 2)`` residuals and the dense normal matrix ``J^T J`` ``(F + 6 V, F + 6 V)`` of
+    :func:`evaluate`'s Jacobian (free model parameters first, then each view's pose), built
+    from its blocks without forming ``J``."""
+    free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
+    r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
+    nf, V = int(free.sum()), data.n_views
+    N = _view_gram(data.view, V, np.concatenate([d_par[:, :, free], d_pose], axis=2))
+    M = np.zeros((nf + 6 * V, nf + 6 * V))
+    M[:nf, :nf] = N[:, :nf, :nf].sum(axis=0)
+    for v in range(V):
+        sl = slice(nf + 6 * v, nf + 6 * v + 6)
+        M[sl, sl] = N[v, nf:, nf:]
+        M[:nf, sl] = N[v, :nf, nf:]
+        M[sl, :nf] = N[v, nf:, :nf]
+    return r, M
 
 
 def _view_sums(view, n_views, x):
@@ -298,17 +346,145 @@ def _refine_poses(model, poses, data, kind, iters=4, min_iters=None, rtol=1e-9):
     return poses, r, d_par, d_pose
 
 
+#: Joint Levenberg-Marquardt (:func:`_fit_joint`): most trial steps before it hands over to
+#: variable projection (``max_nfev`` of :func:`fit_bundle` bounds that one).
+LM_MAX_ITERS = 200
+
+
+def _normal_equations(model, poses, data, kind, free):
+    """The residuals ``(N, 2)`` and the blocks of the normal equations ``J^T J``, ``J^T r`` of
+    the joint problem: per view the pose block ``A`` (V, 6, 6) and ``B`` (V, 6, F) and the
+    pose gradient ``a`` (V, 6); summed over views the camera block ``C`` (F, F) and gradient
+    ``c`` (F,); the cost ``0.5 r^T r``. Non-finite residuals (a point behind the camera)
+    count as 1000 with zero derivatives, as in :func:`fit_bundle`'s other methods."""
+    r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
+    d_c = d_par[:, :, free]
+    bad = ~np.isfinite(r).all(axis=1)
+    if bad.any() or not (np.isfinite(d_c).all() and np.isfinite(d_pose).all()):
+        bad |= ~(np.isfinite(d_c).all(axis=(1, 2)) & np.isfinite(d_pose).all(axis=(1, 2)))
+        r = np.where(bad[:, None], 1e3, r)
+        d_c = np.where(bad[:, None, None], 0.0, d_c)
+        d_pose = np.where(bad[:, None, None], 0.0, d_pose)
+    nf = d_c.shape[2]
+    N = _view_gram(data.view, data.n_views, np.concatenate([d_pose, d_c, r[:, :, None]], axis=2))
+    blocks = {"A": N[:, :6, :6], "B": N[:, :6, 6:6 + nf], "a": N[:, :6, -1],
+              "C": N[:, 6:6 + nf, 6:6 + nf].sum(axis=0), "c": N[:, 6:6 + nf, -1].sum(axis=0)}
+    return r, blocks, 0.5 * float(np.sum(r * r))
+
+
+def _damped_step(nb, lam, dp, dc):
+    """The Levenberg-Marquardt step ``(d_pose (V, 6), d_camera (F,))`` of the normal equations
+    ``nb`` damped by ``lam`` times the scales ``dp`` (V, 6) and ``dc`` (F,), with the poses
+    eliminated (Schur complement: the reduced camera system, Triggs et al. 2000, sec. 6.1)."""
+    A = nb["A"] + lam * dp[:, :, None] * np.eye(6)
+    X = _solve6(A, np.concatenate([nb["B"], nb["a"][:, :, None]], axis=2))  # A^-1 [B a]
+    Bt = np.swapaxes(nb["B"], 1, 2)
+    S = nb["C"] + lam * np.diag(dc) - np.einsum("vfi,vig->fg", Bt, X[:, :, :-1])
+    s = nb["c"] - np.einsum("vfi,vi->f", Bt, X[:, :, -1])
+    d = np.sqrt(np.maximum(np.diag(S), 1e-300))
+    try:
+        step_c = -np.linalg.solve(S / np.outer(d, d), s / d) / d
+    except np.linalg.LinAlgError:
+        step_c = -np.linalg.lstsq(S / np.outer(d, d), s / d, rcond=None)[0] / d
+    step_p = -(X[:, :, -1] + X[:, :, :-1] @ step_c)
+    return step_p, step_c
+
+
+def _gauss_newton_gain(nb, dp, dc) -> float:
+    """The decrease of the cost that the (barely damped) Gauss-Newton step predicts: the
+    convergence test (a heavily damped step is short and predicts little anywhere)."""
+    step_p, step_c = _damped_step(nb, 1e-10, dp, dc)
+    gain = -0.5 * float(np.sum(nb["a"] * step_p) + nb["c"] @ step_c)
+    return gain if np.isfinite(gain) else np.inf
+
+
+def _fit_joint(model, poses, data, kind, free, max_iters, ftol, xtol=1e-12, gtol=1e-12):
+    """Levenberg-Marquardt on the camera parameters and every pose at once, each step solved
+    through the reduced camera system (:func:`_damped_step`); Marquardt's scaling by the
+    normal matrix's diagonal (its largest value so far, as MINPACK does) and Nielsen's damping
+    update from the gain ratio (Madsen, Nielsen and Tingleff 2004, sec. 3.2).
+
+    Converged (``status`` 1) when a step is short (it lowers the cost by less than ``ftol``
+    relative, or its scaled length is below ``xtol`` of the scaled parameters) or refused, and
+    the Gauss-Newton step predicts a decrease below ``ftol`` relative (:func:`_gauss_newton_gain`:
+    a step that is short only because it is damped does not count); 3 when the scaled gradient
+    is below ``gtol``; 0 when ``max_iters`` trial steps ran out, -1 when the damping ran away."""
+    p_all = model.params.copy()
+    x = p_all[free].copy()
+    poses = np.asarray(poses, float).copy()
+
+    def model_of(xc):
+        p = p_all.copy()
+        p[free] = xc
+        return model.with_params(p)
+
+    m = model_of(x)
+    _, nb, cost = _normal_equations(m, poses, data, kind, free)
+    dp = np.maximum(np.diagonal(nb["A"], axis1=1, axis2=2), 0.0)
+    dc = np.maximum(np.diag(nb["C"]), 0.0)
+    lam, nu, nfev, status, message = 1e-3, 2.0, 1, 0, "the most iterations were reached"
+    for _ in range(max_iters):
+        g_scaled = max(float(np.max(np.abs(nb["a"]) / np.sqrt(np.maximum(dp, 1e-300)), initial=0.0)),
+                       float(np.max(np.abs(nb["c"]) / np.sqrt(np.maximum(dc, 1e-300)), initial=0.0)))
+        if g_scaled <= gtol * max(np.sqrt(2 * cost), 1e-300):
+            status, message = 3, "the gradient is below gtol"
+            break
+        fl = 1e-12 * max(float(dp.max(initial=0.0)), float(dc.max(initial=0.0)), 1e-300)
+        sp_, sc_ = np.maximum(dp, fl), np.maximum(dc, fl)
+        step_p, step_c = _damped_step(nb, lam, sp_, sc_)
+        if not (np.all(np.isfinite(step_p)) and np.all(np.isfinite(step_c))):
+            lam, nu = lam * nu, nu * 2
+            continue
+        # predicted decrease of the undamped quadratic model: -g.d/2 + lam d.D.d/2
+        g_d = float(np.sum(nb["a"] * step_p) + nb["c"] @ step_c)
+        dDd = float(np.sum(sp_ * step_p**2) + sc_ @ step_c**2)
+        predicted = -0.5 * g_d + 0.5 * lam * dDd
+        x_new, poses_new = x + step_c, poses + step_p
+        m_new = model_of(x_new)
+        _, nb_new, cost_new = _normal_equations(m_new, poses_new, data, kind, free)
+        nfev += 1
+        rho = (cost - cost_new) / predicted if predicted > 0 else -1.0
+        scaled_step = np.sqrt(dDd)
+        scaled_x = np.sqrt(float(np.sum(sp_ * poses**2) + sc_ @ x**2))
+        if rho > 0 and np.isfinite(cost_new):
+            actual = cost - cost_new
+            x, poses, m, nb, cost = x_new, poses_new, m_new, nb_new, cost_new
+            dp = np.maximum(dp, np.diagonal(nb["A"], axis1=1, axis2=2))
+            dc = np.maximum(dc, np.diag(nb["C"]))
+            lam *= max(1 / 3, 1 - (2 * rho - 1) ** 3)
+            nu = 2.0
+            small = (actual <= ftol * cost and predicted <= ftol * cost) or scaled_step <= xtol * (scaled_x + xtol)
+            if small and _gauss_newton_gain(nb, sp_, sc_) <= ftol * max(cost, 1e-300):
+                status, message = 1, "the Gauss-Newton step would lower the cost by less than ftol"
+                break
+        else:
+            # A step refused at the optimum (rounding) or under heavy damping: the undamped
+            # model tells which.
+            if _gauss_newton_gain(nb, sp_, sc_) <= ftol * max(cost, 1e-300):
+                status, message = 1, "the Gauss-Newton step would lower the cost by less than ftol"
+                break
+            if lam > 1e30:
+                status, message = -1, "no step lowers the cost"
+                break
+            lam, nu = lam * nu, nu * 2
+    return m, poses, {"nfev": nfev, "cost": cost, "status": status, "message": message, "method": "joint"}
+
+
 def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel",
                free: np.ndarray | None = None, max_nfev: int = 100, ftol: float = 1e-10,
-               method: str = "schur"):
+               method: str = "joint"):
     """Levenberg-Marquardt fit of the free model parameters jointly with all view poses.
 
-    ``method="schur"`` (default) eliminates the poses as a sparse solver's Schur complement
-    does: at each evaluation every view's pose is refined by a batched 6x6 Gauss-Newton, and
-    ``least_squares`` (MINPACK LM) sees the residual as a function of the camera parameters
-    with the projected Jacobian ``(I - J_p J_p^+) J_c`` (variable projection, Kaufman's form).
-    Its optimum is the joint optimum. ``method="sparse"`` hands the whole block-sparse Jacobian
-    (CSR) to the trust-region solver with an LSMR inner solver instead (slower, same result).
+    ``method="joint"`` (default) steps in the camera parameters and every pose at once and
+    solves each step through the reduced camera system (the poses' 6x6 blocks eliminated, as
+    a sparse bundle adjuster does; :func:`_fit_joint`): one evaluation of the residuals and
+    their Jacobian per trial step. Should it stop without converging (the most iterations, or
+    no step lowering the cost) the fit goes on with ``method="schur"``: there every view's
+    pose is refined by a batched 6x6 Gauss-Newton at each evaluation, and ``least_squares``
+    (MINPACK LM) sees the residual as a function of the camera parameters with the projected
+    Jacobian ``(I - J_p J_p^+) J_c`` (variable projection, Kaufman's form), slower per step
+    but sure-footed far from the optimum. ``method="sparse"`` hands the whole block-sparse
+    Jacobian (CSR) to the trust-region solver with an LSMR inner solver (slowest, same result).
 
     Returns
     -------
@@ -316,9 +492,21 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         With the fitted parameters.
     poses : (V, 6) ndarray
     info : dict
-        ``nfev``, ``cost``, ``status``, ``message`` from ``least_squares``.
+        ``nfev``, ``cost`` (half the sum of squared residuals), ``status``, ``message``,
+        ``method``.
+
+    References
+    ----------
+    - Madsen, K., Nielsen, H. B. and Tingleff, O. (2004). Methods for non-linear least squares
+      problems, 2nd ed., IMM, DTU (Levenberg-Marquardt, Nielsen's damping update).
+    - Triggs, B. et al. (2000). Bundle adjustment - a modern synthesis (reduced camera system).
     """
     free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
+    if method == "joint" and int(free.sum()) > 0:
+        m, ps, info = _fit_joint(model, poses, data, kind, free, LM_MAX_ITERS, ftol)
+        if info["status"] > 0 and np.all(np.isfinite(m.params)):
+            return m, ps, info
+        model, poses, method = m, ps, "schur"  # go on from where it stopped
     p_all = model.params.copy()
     nf = int(free.sum())
     V = data.n_views
@@ -355,6 +543,8 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         cache.update(x=x.copy(), r=rr, J=J)
         return rr, J
 
+    from scipy.optimize import least_squares  # the fallback only: SciPy's optimize is slow to import
+
     sol = least_squares(lambda x: compute(x)[0], p_all[free], jac=lambda x: compute(x)[1], method="lm",
                         x_scale="jac", ftol=ftol, xtol=1e-12, gtol=1e-12, max_nfev=max_nfev)
     m = model_of(sol.x)
@@ -387,6 +577,8 @@ def _fit_sparse(model, poses, data, kind, free, max_nfev, ftol):
             return cache["J"]
         m, ps = unpack(x)
         return evaluate(m, ps, data, kind, free)[1]
+
+    from scipy.optimize import least_squares
 
     x0 = np.concatenate([p_all[free], np.asarray(poses, float).reshape(-1)])
     sol = least_squares(fun, x0, jac=jac, method="trf", tr_solver="lsmr", x_scale="jac",
@@ -498,11 +690,10 @@ def covariance(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
         Condition number of the normal matrix (scaled), a warning sign when huge.
     """
     free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
-    r, J, _ = evaluate(model, poses, data, kind, free)
-    m, n = J.shape
+    r, JTJ = normal_matrix(model, poses, data, kind, free)
+    m, n = r.size, JTJ.shape[0]
     dof = max(m - n, 1)
-    sigma2 = float(r @ r) / dof
-    JTJ = (J.T @ J).toarray()
+    sigma2 = float(np.sum(r * r)) / dof
     d = np.sqrt(np.maximum(np.diag(JTJ), 1e-300))
     Ns = JTJ / np.outer(d, d)
     P = model.params.size

@@ -43,7 +43,7 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from camchar.calib.bundle import CalibData, Fitted, covariance, evaluate, fit_bundle, fit_poses, refit_subsets
+from camchar.calib.bundle import CalibData, Fitted, covariance, fit_bundle, fit_poses, refit_subsets, residuals
 from camchar.calib.diagnostics import observability_warnings, projection_diff
 from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
@@ -111,7 +111,7 @@ def _fitter(name: str):
 def _residuals(fitted: Fitted, data: CalibData | None = None, poses=None):
     data = fitted.data if data is None else data
     poses = fitted.poses if poses is None else poses
-    _, _, r = evaluate(fitted.model, poses, data, fitted.kind, fitted.free)
+    r = residuals(fitted.model, poses, data, fitted.kind)
     if fitted.kind == "angle":
         # predicted minus observed, in pixel equivalents; unweighted azimuth difference
         ang_o = fitted.model.angles(data.pixels)

@@ -95,12 +95,32 @@ def _f(x):
     return x if np.isfinite(x) else None
 
 
-def _arr(a):
-    """Nested lists of floats, non-finite values as None (JSON null)."""
+#: Decimals kept of the per-point arrays in ``calibration.json``: a micro-pixel, a nanoradian
+#: (far below any detector's precision; shorter numbers write and read faster).
+PX_DECIMALS, RAD_DECIMALS = 6, 9
+
+
+def _arr(a, decimals: int | None = None):
+    """Nested lists of floats (rounded to ``decimals``), non-finite values as None (JSON null).
+
+    Examples
+    --------
+    >>> _arr([[1.23456789, np.nan]], 3)
+    [[1.235, None]]
+    """
     a = np.asarray(a, float)
-    if np.all(np.isfinite(a)):
+    if decimals is not None:
+        a = np.round(a, decimals)
+    bad = ~np.isfinite(a)
+    if not bad.any():
         return a.tolist()
-    return np.where(np.isfinite(a), a, None).tolist()
+    out = a.tolist()
+    for idx in zip(*np.nonzero(bad)):  # few: set them one by one in the nested lists
+        ref = out
+        for i in idx[:-1]:
+            ref = ref[i]
+        ref[idx[-1]] = None
+    return out
 
 
 @dataclass
@@ -184,8 +204,8 @@ class FitResult:
             "poses": _arr(self.poses),
             "residuals": {
                 "view": self.data.view.tolist(), "point": self.data.point.tolist(),
-                "observed_px": _arr(self.data.pixels), "residual_px": _arr(self.residual_px),
-                "residual_rad": None if self.residual_rad is None else _arr(self.residual_rad),
+                "observed_px": _arr(self.data.pixels, PX_DECIMALS), "residual_px": _arr(self.residual_px, PX_DECIMALS),
+                "residual_rad": None if self.residual_rad is None else _arr(self.residual_rad, RAD_DECIMALS),
             },
             "outliers": self.outliers,
             "warnings": self.warnings,

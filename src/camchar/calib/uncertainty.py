@@ -62,7 +62,6 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
-import scipy.linalg
 
 from camchar.calib.bundle import _residual_blocks, _view_gram
 from camchar.calib.geometry import rotation_matrix, transform_jacobian, transform_points
@@ -152,16 +151,14 @@ class _State:
         S = C - ((self.B @ self.Dinv) @ np.swapaxes(self.B, 1, 2)).sum(axis=0)
         self.d = d = np.sqrt(np.maximum(np.diag(S), 1e-300))
         Ss = S / np.outer(d, d)
-        self.cho = self.pinv = None
-        try:
-            self.cho = scipy.linalg.cho_factor(Ss)
+        try:  # the inverse through the Cholesky factor (the camera block is small)
+            Linv = np.linalg.inv(np.linalg.cholesky(Ss))
+            self.inv = Linv.T @ Linv
         except np.linalg.LinAlgError:  # singular: some direction is not determined
-            self.pinv = np.linalg.pinv(Ss, hermitian=True)
+            self.inv = np.linalg.pinv(Ss, hermitian=True)
 
     def _solve_cam(self, b):
-        bs = b / self.d[:, None]
-        x = scipy.linalg.cho_solve(self.cho, bs) if self.cho is not None else self.pinv @ bs
-        return x / self.d[:, None]
+        return (self.inv @ (b / self.d[:, None])) / self.d[:, None]
 
     def solve(self, R: np.ndarray):
         """``A^-1 R`` for ``R`` ``(n, k)``, as the intrinsics part ``(nf, k)`` and the pose part
