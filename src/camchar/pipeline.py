@@ -154,6 +154,14 @@ def load_inputs(inputs: Sequence[str], board=None, image_size: tuple[int, int] |
     return data, rejected, dets
 
 
+def _expected_cost(name: str) -> int:
+    """Rank of a model's fitting time, for scheduling: the splined model, then the polynomial
+    angle models by order (their parameters grow with its square), then the rest."""
+    if name == "mrcal-splined":
+        return 100
+    return int(name[4:]) if name.startswith("poly") and name[4:].isdigit() else 0
+
+
 def fit_and_export(prep, folder: Path, workers: int = 2, meanwhile: Callable[[], None] | None = None):
     """Fit every model of ``prep.models`` and write its files into ``folder``, one worker process
     per model (``meanwhile`` runs here); the run's ``CalibrationResult``, each fit's ``files``
@@ -169,7 +177,10 @@ def fit_and_export(prep, folder: Path, workers: int = 2, meanwhile: Callable[[],
     first = [meanwhile]  # runs beside the first round only
 
     def fit_many(names):
-        return fork_map(one, names, workers, first.pop() if first else None)
+        # the slowest fits first, so that no worker is left with a long one at the end
+        order = sorted(names, key=_expected_cost, reverse=True)
+        got = dict(zip(order, fork_map(one, order, workers, first.pop() if first else None)))
+        return [got[n] for n in names]
 
     # a wide lens may add rounds: the next polynomial order, while it pays
     got = fit_rounds(prep, fit_many)

@@ -90,3 +90,23 @@ def test_gross_blunders_are_outliers_not_failures():
     assert len(dropped) <= 4
     fx = res.fits["heikkila"].model.params[0]
     assert fx == pytest.approx(600.0, rel=0.005)
+
+
+def test_a_follow_up_order_starts_from_the_order_below(fish_data, monkeypatch):
+    """fit_rounds seeds poly(N+2) with poly(N)'s fit, so the higher order (a superset of the
+    lower) never ends worse than the lower one; started from the screening fit instead, it
+    can stop in a poorer minimum (seen on the real GoPro set: poly9 at 58x poly7's cost)."""
+    import camchar.calib.calibrate as C
+
+    prep = C.prepare(fish_data, ["poly3"], cross_validate=False, auto=False)
+    rounds = iter([["poly5"], []])
+    monkeypatch.setattr(C, "follow_up_models", lambda prep, outcomes: next(rounds))
+    got = C.fit_rounds(prep, lambda names: [C.fit_model(prep, n) for n in names])
+    assert list(got) == ["poly3", "poly5"]
+    seed_model, _ = prep.seeds["poly5"]
+    assert seed_model is got["poly3"][0].model
+    seeded, lower = got["poly5"][0].extra["solver"], got["poly3"][0].extra["solver"]
+    plain = C._fitter("poly5")(prep.heik.data, (prep.scr.model, prep.scr.poses), prep.opts).extra["solver"]
+    assert seeded["status"] == 1
+    assert seeded["cost"] < lower["cost"]
+    assert seeded["cost"] <= plain["cost"] * (1 + 1e-6)

@@ -376,6 +376,8 @@ class Prepared:
     auto: bool = False
     wide: bool = False
     selection: dict = field(default_factory=dict)
+    #: ``{name: (model, poses)}``: a start other than the screening fit (set by :func:`fit_rounds`).
+    seeds: dict = field(default_factory=dict)
 
 
 def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
@@ -528,7 +530,7 @@ def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
         else:
             # seeded by the screening fit: Heikkilä's, or for a wide lens the fisheye model's,
             # whose rays are much closer to any other wide model's optimum
-            fitted = _fitter(name)(heik.data, (scr.model, scr.poses), prep.opts)
+            fitted = _fitter(name)(heik.data, prep.seeds.get(name, (scr.model, scr.poses)), prep.opts)
         return finish_fit(name, fitted, t1, prep.opts, prep.outliers, prep.cross_validate), None
     except (InputError, ImportError) as e:
         return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"
@@ -654,6 +656,10 @@ def fit_rounds(prep: Prepared, fit_many: Callable[[list[str]], list]) -> dict:
     while todo:
         outcomes.update(zip(todo, fit_many(todo)))
         todo = follow_up_models(prep, outcomes)
+        for name in todo:  # the next order starts from the one below it (its rays and poses)
+            got = outcomes.get(f"poly{int(name[4:]) - 2}")
+            if isinstance(got, tuple) and got[0] is not None:
+                prep.seeds[name] = (got[0].model, got[0].poses)
     return outcomes
 
 
