@@ -185,31 +185,27 @@ class CameraModel(ABC):
         w, h = self.image_size
         cx, cy = (w - 1) / 2, (h - 1) / 2
         c = np.array([cx, cy])
-        axis = self.unproject(c[None])[0]
+        ends = np.array([[-0.5, cy], [w - 0.5, cy], [cx, -0.5], [cx, h - 0.5], [-0.5, -0.5], [w - 0.5, h - 0.5]])
+        rays = self.unproject(np.vstack([c, ends]))  # one call: some models unproject iteratively
+        axis = rays[0]
 
-        def reach(p):
-            p = np.asarray(p, float)
-            r = self.unproject(p[None])[0]
-            if np.all(np.isfinite(r)):
-                return r
+        def reach(i):
+            if np.all(np.isfinite(rays[1 + i])):
+                return rays[1 + i]
             t = np.linspace(0.0, 1.0, 257)[1:]
-            rays = self.unproject(c + t[:, None] * (p - c))
-            ok = np.all(np.isfinite(rays), axis=1)
+            line = self.unproject(c + t[:, None] * (ends[i] - c))
+            ok = np.all(np.isfinite(line), axis=1)
             with np.errstate(invalid="ignore"):
-                theta = np.arccos(np.clip(rays @ axis, -1, 1))
+                theta = np.arccos(np.clip(line @ axis, -1, 1))
                 rising = np.r_[True, np.diff(theta) > 0]
             good = np.cumprod(ok & rising).astype(bool)
-            return rays[np.flatnonzero(good)[-1]] if good.any() else np.full(3, np.nan)
+            return line[np.flatnonzero(good)[-1]] if good.any() else np.full(3, np.nan)
 
-        def angle(p, q):
-            a, b = reach(p), reach(q)
+        def angle(i, j):
+            a, b = reach(i), reach(j)
             return float(np.degrees(np.arccos(np.clip(np.dot(a, b), -1, 1))))
 
-        return {
-            "horizontal": angle([-0.5, cy], [w - 0.5, cy]),
-            "vertical": angle([cx, -0.5], [cx, h - 0.5]),
-            "diagonal": angle([-0.5, -0.5], [w - 0.5, h - 0.5]),
-        }
+        return {"horizontal": angle(0, 1), "vertical": angle(2, 3), "diagonal": angle(4, 5)}
 
     # --- serialisation ------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:

@@ -6,6 +6,7 @@ A reader never sees a half-written result, and an interrupted run leaves the old
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -145,17 +146,27 @@ def dumps_json(obj: Any, indent: int = 2) -> str:
       ]
     }
     """
+    line = json.JSONEncoder(default=json_default, allow_nan=True).encode
+    text = json.encoder.encode_basestring_ascii
+
     def enc(o, level):
         o = _plain(o)
+        t = type(o)
+        if t is str:  # the common leaves, without the encoder's set-up
+            return text(o)
+        if t is int or t is float and math.isfinite(o):
+            return repr(o)
         pad, inner = " " * (indent * level), " " * (indent * (level + 1))
         if isinstance(o, dict):
             if not o:
                 return "{}"
-            items = (f"{inner}{json.dumps(str(k))}: {enc(v, level + 1)}" for k, v in o.items())
+            items = (f"{inner}{text(str(k))}: {enc(v, level + 1)}" for k, v in o.items())
             return "{\n" + ",\n".join(items) + "\n" + pad + "}"
-        if isinstance(o, (list, tuple)) and any(isinstance(v, dict) for v in o):
+        # an array of numbers (its first item a number) is one line; a list holding objects is indented
+        if isinstance(o, (list, tuple)) and o and not isinstance(o[0], (int, float)) and \
+                any(isinstance(v, dict) for v in o):
             return "[\n" + ",\n".join(inner + enc(v, level + 1) for v in o) + "\n" + pad + "]"
-        return json.dumps(o, default=json_default, allow_nan=True)
+        return line(o)
 
     return enc(obj, 0)
 
