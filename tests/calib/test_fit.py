@@ -68,18 +68,38 @@ def test_joint_solver_on_angle_residuals_of_a_lens_outside_the_family():
     assert sa["cost"] == pytest.approx(ib["cost"], rel=1e-6)
 
 
-def test_joint_solver_hands_over_when_it_runs_out_of_steps(monkeypatch):
-    """Stopped short (here after two steps), the fit goes on with variable projection from
-    where it stopped and still reaches the optimum."""
+def test_joint_solver_hands_over_when_its_steps_keep_failing(monkeypatch):
+    """Steps that never lower the cost (here every step 1000 times too long) make the damping
+    run away; the fit then goes on with variable projection and still reaches the optimum."""
     import camchar.calib.bundle as B
 
     data, poses = make_data(HEIK_CAM, 8, 0.2, seed=3)
     start = HEIK_CAM.with_params(HEIK_CAM.params * [1.05, 1.05, 1, 1, 0, 0, 0, 0, 0])
-    ref, _, iref = fit_bundle(start, poses, data, free=HEIKKILA_FREE)
-    monkeypatch.setattr(B, "LM_MAX_ITERS", 2)
-    m, _, info = B.fit_bundle(start, poses, data, free=HEIKKILA_FREE, max_nfev=1)
+    _, _, iref = fit_bundle(start, poses, data, free=HEIKKILA_FREE)
+    true_step = B._damped_step
+
+    def too_long(nb, lam, dp, dc):
+        step_p, step_c = true_step(nb, lam, dp, dc)
+        return 1e3 * step_p, 1e3 * step_c
+
+    monkeypatch.setattr(B, "_damped_step", too_long)
+    m, _, info = B.fit_bundle(start, poses, data, free=HEIKKILA_FREE)
     assert info["method"] == "schur"
     assert info["cost"] == pytest.approx(iref["cost"], rel=1e-5)  # MINPACK stops a little sooner
+
+
+def test_a_fit_that_runs_out_of_steps_says_so(monkeypatch):
+    import camchar.calib.bundle as B
+
+    data, poses = make_data(HEIK_CAM, 8, 0.2, seed=3)
+    start = HEIK_CAM.with_params(HEIK_CAM.params * [1.05, 1.05, 1, 1, 0, 0, 0, 0, 0])
+    monkeypatch.setattr(B, "LM_MAX_ITERS", 2)
+    _, _, info = B.fit_bundle(start, poses, data, free=HEIKKILA_FREE)
+    assert (info["method"], info["status"], info["nfev"]) == ("joint", 0, 3)
+    fit = calibrate_heikkila1997(data)
+    assert fit.extra["solver"]["status"] == 0
+    res = calibrate(data, ["heikkila"], cross_validate=False)
+    assert any("did not converge" in w for w in res.fits["heikkila"].warnings)
 
 
 def test_heikkila_recovers_truth_within_its_uncertainty():

@@ -478,8 +478,10 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
     ``method="joint"`` (default) steps in the camera parameters and every pose at once and
     solves each step through the reduced camera system (the poses' 6x6 blocks eliminated, as
     a sparse bundle adjuster does; :func:`_fit_joint`): one evaluation of the residuals and
-    their Jacobian per trial step. Should it stop without converging (the most iterations, or
-    no step lowering the cost) the fit goes on with ``method="schur"``: there every view's
+    their Jacobian per trial step. It stops with ``status`` 0 when it is still descending after
+    :data:`LM_MAX_ITERS` steps (a model that cannot hold the lens, sliding down a degenerate
+    valley). Should its steps keep failing (``status`` -1) the fit goes on with
+    ``method="schur"`` from where it stopped: there every view's
     pose is refined by a batched 6x6 Gauss-Newton at each evaluation, and ``least_squares``
     (MINPACK LM) sees the residual as a function of the camera parameters with the projected
     Jacobian ``(I - J_p J_p^+) J_c`` (variable projection, Kaufman's form), slower per step
@@ -504,9 +506,9 @@ def fit_bundle(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str
     free = np.ones(model.params.size, bool) if free is None else np.asarray(free, bool)
     if method == "joint" and int(free.sum()) > 0:
         m, ps, info = _fit_joint(model, poses, data, kind, free, LM_MAX_ITERS, ftol)
-        if info["status"] > 0 and np.all(np.isfinite(m.params)):
-            return m, ps, info
-        model, poses, method = m, ps, "schur"  # go on from where it stopped
+        if info["status"] >= 0 and np.all(np.isfinite(m.params)):
+            return m, ps, info  # converged, or still descending after LM_MAX_ITERS steps (status 0)
+        model, poses, method = m, ps, "schur"  # its steps kept failing: go on from where it stopped
     p_all = model.params.copy()
     nf = int(free.sum())
     V = data.n_views

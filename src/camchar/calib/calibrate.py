@@ -170,6 +170,10 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None,
     warns = observability_warnings(fitted.model, fitted.poses, fitted.data, cov, corr)
     if not np.isfinite(cond) or cond > 1e15:
         warns.append("the normal matrix is singular: some parameters are not determined by these data")
+    solver = fitted.extra.get("solver") or {}
+    if solver.get("status") == 0:
+        warns.append(f"the fit did not converge ({solver.get('message')}, {solver.get('nfev')} steps): its "
+                     "parameters are where the solver stopped")
     cv, nf = _cross_validate(name, fitted, opts) if cross_validate else (None, 0)
     extra = dict(fitted.extra)
     extra["validity"] = model_validity(fitted.model, fitted.data.pixels)
