@@ -358,3 +358,20 @@ def test_a_model_whose_solver_fails_is_left_out_and_the_others_go_on(monkeypatch
     assert sorted(res.fits) == ["heikkila", "poly3"]
     assert any(w.startswith("opencv5: not fitted: error") and "simulated failure" in w for w in res.warnings)
     assert res.fits["poly3"].cv_rms_px is not None
+
+
+def test_fisheye_fit_is_cv2_fisheye_calibrates_optimum_and_recovers_truth():
+    """camchar's bundle fit of OpenCV's fisheye model against cv2.fisheye.calibrate (an
+    independent implementation) on a 150 deg Kannala-Brandt lens, both from Heikkilä's start."""
+    from camchar.calib.fisheye import fit_fisheye
+
+    lens = OpenCVFisheye((1000, 750), fx=420.0, fy=421.0, cx=503.0, cy=371.0, k1=0.03, k2=-0.01, k3=0.002)
+    data, _ = make_data(lens, 14, 0.2, seed=6)
+    heik = calibrate_heikkila1997(data)
+    ours = fit_fisheye(data, (heik.model, heik.poses))
+    theirs = fit_opencv(data, "fisheye", (heik.model, heik.poses))
+    assert ours.extra["solver"]["status"] == 1
+    np.testing.assert_allclose(ours.model.params[:4], theirs.model.params[:4], rtol=1e-6)
+    np.testing.assert_allclose(ours.model.params[4:], theirs.model.params[4:], atol=1e-5)
+    cov, _, _ = covariance(ours.model, ours.poses, data, "pixel", ours.free)
+    _within(ours.model.params, lens.params, np.sqrt(np.diag(cov)))

@@ -45,6 +45,7 @@ import numpy as np
 
 from camchar.calib.bundle import CalibData, Fitted, covariance, fit_bundle, fit_poses, refit_subsets, residuals
 from camchar.calib.diagnostics import observability_warnings, projection_diff
+from camchar.calib.fisheye import fit_fisheye
 from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
 from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
@@ -96,7 +97,7 @@ FITS: dict[str, Callable] = {
     "poly3": _fit_poly(3),
     "opencv5": _fit_cv("opencv5"),
     "opencv8": _fit_cv("opencv8"),
-    "fisheye": _fit_cv("fisheye"),
+    "fisheye": lambda data, start, opts: fit_fisheye(data, start),
     "mrcal-opencv8": _fit_mrcal("opencv8"),
     "mrcal-splined": _fit_mrcal("splined"),
 }

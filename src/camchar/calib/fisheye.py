@@ -31,7 +31,7 @@ import numpy as np
 from camchar.calib.model import CameraModel, register_model
 from camchar.calib.pinhole import OpenCVIntrinsics
 
-__all__ = ["OpenCVFisheye"]
+__all__ = ["OpenCVFisheye", "fit_fisheye"]
 
 
 @register_model
@@ -117,3 +117,52 @@ class OpenCVFisheye(OpenCVIntrinsics, CameraModel):
         rays /= np.linalg.norm(rays, axis=1, keepdims=True)
         rays[bad] = np.nan
         return rays.reshape(px.shape[:-1] + (3,))
+
+
+def fit_fisheye(data, start):
+    """Fit :class:`OpenCVFisheye` by camchar's bundle adjustment from ``start = (model, poses)``.
+
+    The start's ``fx fy cx cy`` with ``k1..k4 = 0`` (the equidistant lens), or the start's own
+    parameters when it is a fisheye model already; all eight parameters free, as
+    ``cv2.fisheye.calibrate`` with ``CALIB_FIX_SKEW``, whose optimum this is (the tests compare
+    both) for a tenth of its time.
+
+    Parameters
+    ----------
+    data : CalibData
+    start : (CameraModel, (V, 6) ndarray)
+        A fitted model (Heikkilä's, usually) and its board poses ``rt_cam_board``.
+
+    Returns
+    -------
+    Fitted
+
+    References
+    ----------
+    - Kannala, J. and Brandt, S. S. (2006). A generic camera model and calibration method for
+      conventional, wide-angle, and fish-eye lenses. IEEE TPAMI 28(8), 1335-1340.
+
+    Examples
+    --------
+    >>> from camchar.calib.bundle import synthetic_data
+    >>> from camchar.calib import PinholeBrown
+    >>> from camchar.targets import Board
+    >>> lens = OpenCVFisheye((1000, 750), fx=420.0, fy=421.0, cx=503.0, cy=371.0, k1=0.03, k2=-0.01)
+    >>> poses = np.array([[0.2, -0.3, 0.1, -0.1, -0.07, 0.3], [-0.3, 0.2, 0.0, -0.1, -0.05, 0.35],
+    ...                   [0.1, 0.4, -0.1, -0.12, -0.06, 0.4]])
+    >>> data = synthetic_data(lens, Board("chessboard", 9, 6, 0.026), poses)
+    >>> start = PinholeBrown((1000, 750), fx=400.0, fy=400.0, cx=500.0, cy=375.0)
+    >>> fit = fit_fisheye(data, (start, poses + 0.01))
+    >>> np.round(fit.model.params[:4], 3).tolist()
+    [420.0, 421.0, 503.0, 371.0]
+    """
+    from camchar.calib.bundle import Fitted, fit_bundle
+
+    model0, poses0 = start
+    if isinstance(model0, OpenCVFisheye):
+        seed = model0.with_params(model0.params)
+    else:
+        fx, fy, cx, cy = np.asarray(model0.params, float)[:4]
+        seed = OpenCVFisheye(data.image_size, fx, fy, cx, cy)
+    model, poses, info = fit_bundle(seed, np.asarray(poses0, float), data, "pixel")
+    return Fitted(model, poses, data, free=np.ones(model.params.size, bool), extra={"solver": info})

@@ -1,4 +1,6 @@
-"""Reference fits by OpenCV on the same observations: ``calibrateCamera`` and ``fisheye.calibrate``.
+"""Reference fits by OpenCV on the same observations: ``calibrateCamera`` (opencv5, opencv8) and
+``fisheye.calibrate`` (the independent check of camchar's own fisheye fit,
+:func:`camchar.calib.fisheye.fit_fisheye`).
 
 Every call passes ``CALIB_USE_INTRINSIC_GUESS`` with a start from Zhang / Heikkilä: OpenCV's
 own initialisation plus its Schur-complement solver can land in a poor minimum. OpenCV >= 5.1
