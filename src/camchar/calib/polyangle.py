@@ -42,7 +42,7 @@ import numpy as np
 from camchar.calib.model import CameraModel, register_model
 from camchar.errors import InputError
 
-__all__ = ["PolyAngle", "monomial_exponents", "n_monomials", "rays_from_angles", "angles_from_rays",
+__all__ = ["PolyAngle", "monomials", "monomial_exponents", "n_monomials", "rays_from_angles", "angles_from_rays",
            "angles_jacobian_from_rays"]
 
 
@@ -62,8 +62,17 @@ def monomial_exponents(n_terms: int) -> np.ndarray:
     return np.array(out[:n_terms], dtype=int)
 
 
-def _monomials(uv: np.ndarray, exps: np.ndarray, deriv: bool = False):
-    # Powers by repeated multiplication, not by broadcasting ``**`` over N x M.
+def monomials(uv: np.ndarray, exps: np.ndarray, deriv: bool = False):
+    """The monomials ``u^i v^j`` ``(N, M)`` of offsets ``uv`` ``(N, 2)`` for exponents ``exps``
+    ``(M, 2)`` (:func:`monomial_exponents`), and with ``deriv`` their ``u`` and ``v`` derivatives.
+
+    Powers by repeated multiplication, not by broadcasting ``**`` over N x M.
+
+    Examples
+    --------
+    >>> monomials(np.array([[2.0, 3.0]]), monomial_exponents(5)).tolist()
+    [[2.0, 3.0, 4.0, 6.0, 9.0]]
+    """
     n = uv.shape[0]
     d = int(exps.max()) if exps.size else 0
     up = np.empty((n, d + 1))
@@ -193,7 +202,7 @@ class PolyAngle(CameraModel):
         p = self._p if params is None else params
         px = np.asarray(pixels, dtype=float)
         uv = self.offsets(px.reshape(-1, 2))
-        m = _monomials(uv, self.exponents)
+        m = monomials(uv, self.exponents)
         n = self.n_terms
         return np.stack([m @ p[:n], m @ p[n:]], axis=-1).reshape(px.shape[:-1] + (2,))
 
@@ -201,7 +210,7 @@ class PolyAngle(CameraModel):
         """Angles ``(N, 2)``, d angles / d pixel ``(N, 2, 2)`` and d angles / d params ``(N, 2, P)``."""
         px = np.asarray(pixels, dtype=float).reshape(-1, 2)
         uv = self.offsets(px)
-        m, du, dv = _monomials(uv, self.exponents, deriv=True)
+        m, du, dv = monomials(uv, self.exponents, deriv=True)
         n = self.n_terms
         a, b = self._p[:n], self._p[n:]
         ang = np.stack([m @ a, m @ b], axis=-1)

@@ -32,9 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from camchar.calib.bundle import CalibData, fit_bundle
-from camchar.calib.bundle import Fitted
-from camchar.calib.polyangle import PolyAngle, _monomials, angles_from_rays, monomial_exponents, n_monomials
+from camchar.calib.bundle import CalibData, Fitted, fit_bundle
+from camchar.calib.polyangle import PolyAngle, angles_from_rays, monomial_exponents, monomials, n_monomials
 
 __all__ = ["fit_polyangle", "poly_from_model", "angle_residuals_to_px", "principal_origin"]
 
@@ -52,7 +51,7 @@ def poly_from_model(model, order: int, pixels: np.ndarray | None = None, origin=
     ok = np.all(np.isfinite(rays), axis=1)
     ang = angles_from_rays(rays[ok])
     template = PolyAngle((w, h), np.zeros(n_monomials(order)), np.zeros(n_monomials(order)), origin=origin)
-    M = _monomials(template.offsets(px[ok]), monomial_exponents(n_monomials(order)))
+    M = monomials(template.offsets(px[ok]), monomial_exponents(n_monomials(order)))
     scale = np.abs(M).max(axis=0)
     coef, *_ = np.linalg.lstsq(M / scale, ang, rcond=None)
     coef = coef / scale[:, None]

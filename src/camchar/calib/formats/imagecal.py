@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from camchar.calib.model import CameraModel
-from camchar.calib.polyangle import PolyAngle, angles_from_rays, monomial_exponents, n_monomials
+from camchar.calib.polyangle import PolyAngle, angles_from_rays, monomial_exponents, monomials, n_monomials
 from camchar.errors import InputError
 from camchar.calib.formats._common import check_image_size
 from camchar.io.atomic import atomic_write_text, check_writable
@@ -392,7 +392,7 @@ def _fit_polyangle(model: CameraModel, order: int, step_px: float, covered) -> t
     uv = template.offsets(px)
     ex = monomial_exponents(nt)
     scale = max(w, h) / 2.0  # conditioning: solve in offsets / scale
-    M = (uv[:, :1] / scale) ** ex[None, :, 0] * (uv[:, 1:] / scale) ** ex[None, :, 1]
+    M = monomials(uv / scale, ex)
     sol, *_ = np.linalg.lstsq(M, ang, rcond=None)
     fac = scale ** ex.sum(axis=1)
     az, el = sol[:, 0] / fac, sol[:, 1] / fac
