@@ -349,6 +349,12 @@ def _refine_poses(model, poses, data, kind, iters=4, min_iters=None, rtol=1e-9):
 #: Joint Levenberg-Marquardt (:func:`_fit_joint`): most trial steps before it hands over to
 #: variable projection (``max_nfev`` of :func:`fit_bundle` bounds that one).
 LM_MAX_ITERS = 200
+#: The damping to start from (times the normal matrix's diagonal) and its greatest cut after a
+#: good step. Nielsen's 1e-3 and 1/3 creep on the polynomial angle models, whose monomials are
+#: strongly correlated (a direction whose eigenvalue is far below its diagonal stays damped
+#: for many steps); a failed step doubles the damping (and the doubling), so a bold start
+#: costs little where the start is poor.
+LM_LAMBDA0, LM_MIN_SHRINK = 1e-6, 0.01
 
 
 def _normal_equations(model, poses, data, kind, free):
@@ -422,7 +428,7 @@ def _fit_joint(model, poses, data, kind, free, max_iters, ftol, xtol=1e-12, gtol
     _, nb, cost = _normal_equations(m, poses, data, kind, free)
     dp = np.maximum(np.diagonal(nb["A"], axis1=1, axis2=2), 0.0)
     dc = np.maximum(np.diag(nb["C"]), 0.0)
-    lam, nu, nfev, status, message = 1e-3, 2.0, 1, 0, "the most iterations were reached"
+    lam, nu, nfev, status, message = LM_LAMBDA0, 2.0, 1, 0, "the most iterations were reached"
     for _ in range(max_iters):
         g_scaled = max(float(np.max(np.abs(nb["a"]) / np.sqrt(np.maximum(dp, 1e-300)), initial=0.0)),
                        float(np.max(np.abs(nb["c"]) / np.sqrt(np.maximum(dc, 1e-300)), initial=0.0)))
@@ -451,7 +457,7 @@ def _fit_joint(model, poses, data, kind, free, max_iters, ftol, xtol=1e-12, gtol
             x, poses, m, nb, cost = x_new, poses_new, m_new, nb_new, cost_new
             dp = np.maximum(dp, np.diagonal(nb["A"], axis1=1, axis2=2))
             dc = np.maximum(dc, np.diag(nb["C"]))
-            lam *= max(1 / 3, 1 - (2 * rho - 1) ** 3)
+            lam *= max(LM_MIN_SHRINK, 1 - (2 * rho - 1) ** 3)
             nu = 2.0
             small = (actual <= ftol * cost and predicted <= ftol * cost) or scaled_step <= xtol * (scaled_x + xtol)
             if small and _gauss_newton_gain(nb, sp_, sc_) <= ftol * max(cost, 1e-300):
