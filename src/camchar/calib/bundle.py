@@ -364,15 +364,15 @@ def _normal_equations(model, poses, data, kind, free):
     ``c`` (F,); the cost ``0.5 r^T r``. Non-finite residuals (a point behind the camera)
     count as 1000 with zero derivatives, as in :func:`fit_bundle`'s other methods."""
     r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
-    d_c = d_par[:, :, free]
-    bad = ~np.isfinite(r).all(axis=1)
-    if bad.any() or not (np.isfinite(d_c).all() and np.isfinite(d_pose).all()):
-        bad |= ~(np.isfinite(d_c).all(axis=(1, 2)) & np.isfinite(d_pose).all(axis=(1, 2)))
+    d_c = d_par if free.all() else d_par[:, :, free]
+    N = _view_gram(data.view, data.n_views, np.concatenate([d_pose, d_c, r[:, :, None]], axis=2))
+    if not np.isfinite(N).all():  # checked on the small sums: a non-finite entry reaches them
+        bad = ~(np.isfinite(r).all(axis=1) & np.isfinite(d_c).all(axis=(1, 2)) & np.isfinite(d_pose).all(axis=(1, 2)))
         r = np.where(bad[:, None], 1e3, r)
         d_c = np.where(bad[:, None, None], 0.0, d_c)
         d_pose = np.where(bad[:, None, None], 0.0, d_pose)
+        N = _view_gram(data.view, data.n_views, np.concatenate([d_pose, d_c, r[:, :, None]], axis=2))
     nf = d_c.shape[2]
-    N = _view_gram(data.view, data.n_views, np.concatenate([d_pose, d_c, r[:, :, None]], axis=2))
     blocks = {"A": N[:, :6, :6], "B": N[:, :6, 6:6 + nf], "a": N[:, :6, -1],
               "C": N[:, 6:6 + nf, 6:6 + nf].sum(axis=0), "c": N[:, 6:6 + nf, -1].sum(axis=0)}
     return r, blocks, 0.5 * float(np.sum(r * r))
