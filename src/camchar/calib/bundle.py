@@ -173,7 +173,7 @@ def _residual_blocks(model, poses, data, kind):
         d_pose = d_pts @ dpc
         return r, d_par, d_pose
     if kind == "angle":
-        ang_o, _, dpar_o = model.angles_jacobian(data.pixels)
+        ang_o, _, dpar_o = model.angles_jacobian(data.pixels, pixel_jacobian=False)
         ang_p, dang_p = _angle_parts(pc)
         daz = np.angle(np.exp(1j * (ang_o[:, 0] - ang_p[:, 0])))  # wrapped to (-pi, pi]
         c, s = np.cos(ang_p[:, 1]), np.sin(ang_p[:, 1])

@@ -206,19 +206,24 @@ class PolyAngle(CameraModel):
         n = self.n_terms
         return np.stack([m @ p[:n], m @ p[n:]], axis=-1).reshape(px.shape[:-1] + (2,))
 
-    def angles_jacobian(self, pixels: np.ndarray):
-        """Angles ``(N, 2)``, d angles / d pixel ``(N, 2, 2)`` and d angles / d params ``(N, 2, P)``."""
+    def angles_jacobian(self, pixels: np.ndarray, pixel_jacobian: bool = True):
+        """Angles ``(N, 2)``, d angles / d pixel ``(N, 2, 2)`` (None when not ``pixel_jacobian``)
+        and d angles / d params ``(N, 2, P)``."""
         px = np.asarray(pixels, dtype=float).reshape(-1, 2)
         uv = self.offsets(px)
-        m, du, dv = monomials(uv, self.exponents, deriv=True)
         n = self.n_terms
         a, b = self._p[:n], self._p[n:]
+        d_px = None
+        if pixel_jacobian:
+            m, du, dv = monomials(uv, self.exponents, deriv=True)
+            d_px = np.empty((px.shape[0], 2, 2))
+            d_px[:, 0, 0] = (du @ a) * self.col_sign
+            d_px[:, 0, 1] = (dv @ a) * self.row_sign
+            d_px[:, 1, 0] = (du @ b) * self.col_sign
+            d_px[:, 1, 1] = (dv @ b) * self.row_sign
+        else:
+            m = monomials(uv, self.exponents)
         ang = np.stack([m @ a, m @ b], axis=-1)
-        d_px = np.empty((px.shape[0], 2, 2))
-        d_px[:, 0, 0] = (du @ a) * self.col_sign
-        d_px[:, 0, 1] = (dv @ a) * self.row_sign
-        d_px[:, 1, 0] = (du @ b) * self.col_sign
-        d_px[:, 1, 1] = (dv @ b) * self.row_sign
         d_par = np.zeros((px.shape[0], 2, 2 * n))
         d_par[:, 0, :n] = m
         d_par[:, 1, n:] = m
