@@ -66,12 +66,12 @@ def _fit_opencv5(data, cam):
     from camchar.calib.opencv_fits import fit_opencv
 
     h = calibrate_heikkila1997(data)
-    return fit_opencv(data, "opencv5", (h.model, h.poses))
+    return fit_opencv(data, "opencv5", (h.model, h.rt_cam_board))
 
 
 def _fit_poly3(data, cam):
     h = calibrate_heikkila1997(data)
-    return fit_polyangle(data, 3, (h.model, h.poses))
+    return fit_polyangle(data, 3, (h.model, h.rt_cam_board))
 
 
 #: model -> fit(data, truth) -> Fitted; the truth camera is in the model's family.
@@ -94,7 +94,7 @@ def honesty(cam, name, trials, views, noise, model="heikkila"):
     for t in range(trials):
         data = synthetic_data(cam, BOARD, poses_for(views, 1000 + t), noise_px=noise, seed=t)
         fit = HONESTY_FITS[model](data, cam)
-        cov, s2, _ = covariance(fit.model, fit.poses, fit.data, fit.kind, fit.free)
+        cov, s2, _ = covariance(fit.model, fit.rt_cam_board, fit.data, fit.kind, fit.free)
         free = fit.free
         z = (fit.model.params[free] - cam.params[free]) / np.sqrt(np.diag(cov))[free]
         z_all.append(z)
@@ -134,7 +134,7 @@ def poly_analysis(orders=(1, 3, 5, 7), noise=0.2):
         print(f"  (b) calibrated on {label}; observations reach {100 * reach:.0f} % of the centre-corner radius")
         for o in orders:
             t0 = time.perf_counter()
-            fit = fit_polyangle(data, o, (h.model, h.poses))
+            fit = fit_polyangle(data, o, (h.model, h.rt_cam_board))
             dt = time.perf_counter() - t0
             rpx, _ = _residuals(fit)
             m, n = rpx.size, int(fit.free.sum()) + 6 * data.n_views
@@ -208,13 +208,13 @@ def main():
                                            flags=cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_K3))
     t_cv_own = med(lambda: cv2.calibrateCamera(obj, img, data.image_size, None, None))
     h = calibrate_heikkila1997(data)
-    t_p1 = med(lambda: fit_polyangle(data, 1, (h.model, h.poses)))
-    t_p3 = med(lambda: fit_polyangle(data, 3, (h.model, h.poses)))
+    t_p1 = med(lambda: fit_polyangle(data, 1, (h.model, h.rt_cam_board)))
+    t_p3 = med(lambda: fit_polyangle(data, 3, (h.model, h.rt_cam_board)))
     try:
         from camchar.calib.mrcal_fit import fit_mrcal
 
         data.meta["board"] = BOARD
-        t_m = med(lambda: fit_mrcal(data, "opencv8", (h.model, h.poses), uncertainty_step_px=10**6), 3)
+        t_m = med(lambda: fit_mrcal(data, "opencv8", (h.model, h.rt_cam_board), uncertainty_step_px=10**6), 3)
         mr = f"{t_m * 1e3:.0f} ms (mrcal.optimize LENSMODEL_OPENCV8)"
     except Exception as e:  # noqa: BLE001
         mr = f"unavailable ({e})"

@@ -84,7 +84,7 @@ def reprojected(truth, true_poses, names, fit, q, distance_m):
     """The refit's pixels of the points the truth sees at ``q``: truth ray -> true board frames ->
     the refit's poses (mean over frames) -> the refit model."""
     idx = np.array([names.index(n) for n in fit.data.view_names])
-    P0, P1 = true_poses[idx], np.asarray(fit.poses)
+    P0, P1 = true_poses[idx], np.asarray(fit.rt_cam_board)
     v = truth.unproject(q)
     R0, R1 = rotation_matrix(P0[:, :3]), rotation_matrix(P1[:, :3])
     if np.isfinite(distance_m):

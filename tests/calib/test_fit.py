@@ -50,7 +50,7 @@ def test_schur_and_sparse_solvers_agree():
 def test_heikkila_recovers_truth_within_its_uncertainty():
     data, _ = make_data(HEIK_CAM, 20, 0.2, seed=1)
     fit = calibrate_heikkila1997(data)
-    cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+    cov, s2, _ = covariance(fit.model, fit.rt_cam_board, fit.data, "pixel", fit.free)
     sd = np.sqrt(np.diag(cov))[:8]
     _within(fit.model.params[:8], HEIK_CAM.params[:8], sd)
     assert np.sqrt(s2) == pytest.approx(0.2, rel=0.1)  # residual at the noise floor
@@ -126,7 +126,7 @@ def test_poly3_recovers_angles_and_beats_poly1_tenfold_on_wide_lens():
     h = calibrate_heikkila1997(data)
     rms = {}
     for order in (1, 3):
-        fit = fit_polyangle(data, order, (h.model, h.poses))
+        fit = fit_polyangle(data, order, (h.model, h.rt_cam_board))
         grid = cam.pixel_grid(16)
         # angle between true and fitted rays over the image, after the best rotation
         from camchar.calib.diagnostics import projection_diff
@@ -146,8 +146,8 @@ def test_poly3_recovers_angles_and_beats_poly1_tenfold_on_wide_lens():
 def test_opencv_fits_recover_truth(method, truth):
     data, poses = make_data(truth, 25, 0.2, seed=7, dist=(0.18, 0.35), spread=(0.15, 0.12))
     h = calibrate_heikkila1997(data)
-    fit = fit_opencv(data, method, (h.model, h.poses))
-    cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+    fit = fit_opencv(data, method, (h.model, h.rt_cam_board))
+    cov, s2, _ = covariance(fit.model, fit.rt_cam_board, fit.data, "pixel", fit.free)
     sd = np.sqrt(np.diag(cov))
     _within(fit.model.params[:4], truth.params[:4], sd[:4], k=5.0)
     assert np.sqrt(s2) == pytest.approx(0.2, rel=0.15)
@@ -164,7 +164,7 @@ def test_uncertainty_is_honest_monte_carlo():
     for trial in range(12):
         data, _ = make_data(HEIK_CAM, 10, 0.3, seed=100 + trial)
         fit = calibrate_heikkila1997(data)
-        cov, _, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+        cov, _, _ = covariance(fit.model, fit.rt_cam_board, fit.data, "pixel", fit.free)
         z.append((fit.model.params[:4] - HEIK_CAM.params[:4]) / np.sqrt(np.diag(cov))[:4])
     z = np.array(z)
     rms_z = np.sqrt(np.mean(z**2))
@@ -243,7 +243,7 @@ def test_warm_cross_validation_matches_cold_refits():
     res = calibrate(data, ["heikkila", "poly3"], cross_validate=False)
     for name in ("heikkila", "poly3"):
         fr = res.fits[name]
-        f = Fitted(fr.model, fr.poses, fr.data, fr.kind, fr.free)
+        f = Fitted(fr.model, fr.rt_cam_board, fr.data, fr.kind, fr.free)
         warm, n = _cross_validate(name, f, {})
         assert n == 5
         # cold: the registry fit of each training subset from the Heikkilä start
@@ -253,9 +253,9 @@ def test_warm_cross_validation_matches_cold_refits():
             train = np.setdiff1d(np.arange(V), test)
             dtr = f.data.subset_views(train)
             h = res.fits["heikkila"]
-            ft = _fitter(name)(dtr, (h.model, h.poses[train]), {})
+            ft = _fitter(name)(dtr, (h.model, h.rt_cam_board[train]), {})
             dte = f.data.subset_views(test)
-            held = Fitted(ft.model, fit_poses(ft.model, f.poses[test], dte, ft.kind), dte, ft.kind, ft.free)
+            held = Fitted(ft.model, fit_poses(ft.model, f.rt_cam_board[test], dte, ft.kind), dte, ft.kind, ft.free)
             errs.append(np.sum(_residuals(held)[0] ** 2, axis=1))
         cold = float(np.sqrt(np.mean(np.concatenate(errs))))
         assert abs(warm - cold) < 1e-3 * cold, (name, warm, cold)
@@ -280,10 +280,10 @@ def test_refit_subsets_one_step_and_fallback():
     sd = np.sqrt(np.diag(fr.cov))[fr.free]
     for start, want in ((fr.model, "one-step"), (fr.model.with_params(fr.model.params * [1.03, 1.03, 1, 1, 0.5, 0.5,
                                                                                        1, 1, 1]), "refit")):
-        out = refit_subsets(start, fr.poses, fr.data, "pixel", fr.free, sub)
+        out = refit_subsets(start, fr.rt_cam_board, fr.data, "pixel", fr.free, sub)
         for (m, how), s in zip(out, sub):
             assert how == want
-            ref, _, _ = fit_bundle(fr.model, fr.poses[s], fr.data.subset_views(s), "pixel", fr.free)
+            ref, _, _ = fit_bundle(fr.model, fr.rt_cam_board[s], fr.data.subset_views(s), "pixel", fr.free)
             # within a fifth of a standard deviation of the subset's optimum (one step is not
             # iterated to convergence; a refit is)
             assert np.all(np.abs(m.params - ref.params)[fr.free] < (0.2 if how == "one-step" else 1e-3) * sd)

@@ -29,7 +29,8 @@ def written(tmp_path):
                      ["a.png", "b.png"])
     k = len(cam.param_names)
     res_px = rng.normal(0, 0.1, (2 * n, 2))
-    fit = FitResult("heikkila", cam, np.zeros((2, 6)), data, "pixel", np.array([True] * (k - 1) + [False]),
+    rt = np.array([[0.1, -0.2, 0.05, -0.1, -0.07, 0.6], [-0.2, 0.1, 0.1, -0.1, -0.05, 0.7]])
+    fit = FitResult("heikkila", cam, rt, data, "pixel", np.array([True] * (k - 1) + [False]),
                     res_px, None, np.diag(np.arange(1, k + 1) * 1e-4), 0.01,
                     outliers=[{"view": "b.png", "point": 3, "residual_px": 2.5, "reason": "far"}],
                     warnings=["a warning"], cv_rms_px=0.2, cv_folds=2, files={"imagecal": "h.imagecal.txt"},
@@ -57,6 +58,7 @@ def test_what_the_writer_wrote_comes_back_typed(written):
     assert f.imagecal_approximation[0].max_px == 0.5 and f.files["imagecal"] == "h.imagecal.txt"
     assert f.residuals.observed_px.shape == (len(fit.residual_px), 2)
     assert c.diff("x", "heikkila").max_px == 1.5 and c.warnings == ("w",)
+    assert np.array_equal(f.rt_cam_board, fit.rt_cam_board)
     with pytest.raises(ValueError):
         f.params[0] = 1.0  # read-only
 
@@ -65,7 +67,7 @@ def test_older_files_and_unknown_keys_load(written, tmp_path):
     p, _ = written
     d = json.loads(p.read_text())
     m = d["models"]["heikkila"]
-    for k in ("imagecal_approximation", "cv_rms_px", "files", "poses", "residuals", "correlation"):
+    for k in ("imagecal_approximation", "cv_rms_px", "files", "rt_cam_board", "residuals", "correlation"):
         m.pop(k)
     m["a_key_added_later"] = {"x": 1}
     d["another_new_key"] = [1, 2]
@@ -73,6 +75,19 @@ def test_older_files_and_unknown_keys_load(written, tmp_path):
     q.write_text(json.dumps(d))
     f = load_calibration(q).models["heikkila"]
     assert f.imagecal_approximation is None and f.cv_rms_px is None and f.residuals is None and f.files == {}
+    assert f.rt_cam_board is None
+
+
+def test_files_written_before_the_rename_keep_their_poses(written, tmp_path):
+    """Files written before ``rt_cam_board`` stored the same (V, 6) array under ``poses``."""
+    p, fit = written
+    d = json.loads(p.read_text())
+    m = d["models"]["heikkila"]
+    assert "poses" not in m
+    m["poses"] = m.pop("rt_cam_board")
+    q = tmp_path / "old.json"
+    q.write_text(json.dumps(d))
+    assert np.array_equal(load_calibration(q).models["heikkila"].rt_cam_board, fit.rt_cam_board)
 
 
 @pytest.mark.parametrize("edit, words", [
@@ -81,6 +96,8 @@ def test_older_files_and_unknown_keys_load(written, tmp_path):
     (lambda d: d["models"]["heikkila"]["model"].update(model="no-such-lens"), "no-such-lens"),
     (lambda d: d["models"]["heikkila"].update(rms_per_point_px="small"), "rms_per_point_px"),
     (lambda d: d["models"]["heikkila"].update(params=[1.0]), "differ in length"),
+    (lambda d: d["models"]["heikkila"].update(rt_cam_board=[[0.0, 1.0]]), "rt_cam_board"),
+    (lambda d: d["models"]["heikkila"].update(poses=[[0.0, 1.0]], rt_cam_board=None), "poses"),
 ])
 def test_incomplete_or_corrupt_files_are_refused_naming_the_file(written, tmp_path, edit, words):
     p, _ = written

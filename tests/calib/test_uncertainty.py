@@ -40,7 +40,7 @@ def _mean_frames(fit, x, p_cam, at_inf):
     par = fit.model.params.copy()
     par[free] = x[:nf]
     m1 = fit.model.with_params(par)
-    P0, P1 = np.asarray(fit.poses), x[nf:].reshape(-1, 6)
+    P0, P1 = np.asarray(fit.rt_cam_board), x[nf:].reshape(-1, 6)
     R0, R1 = rotation_matrix(P0[:, :3]), rotation_matrix(P1[:, :3])
     rel = p_cam[None, :] - (0.0 if at_inf else P0[:, 3:])
     pf = np.einsum("vji,vj->vi", R0, rel)
@@ -55,7 +55,7 @@ def test_sensitivity_matches_finite_differences(fits, name, distance_m):
     q = np.array([[40.0, 30.0], [500.0, 300.0]])
     G, ok = _dq_db(fit, q, distance_m)
     assert ok.all()
-    x0 = np.r_[fit.model.params[fit.free], np.asarray(fit.poses).ravel()]
+    x0 = np.r_[fit.model.params[fit.free], np.asarray(fit.rt_cam_board).ravel()]
     for i, qi in enumerate(q):
         ray = fit.model.unproject(qi[None])[0]
         p = ray if not np.isfinite(distance_m) else ray * distance_m
@@ -186,7 +186,7 @@ def test_monte_carlo_scatter(name):
         data = synthetic_data(CAM, BOARD, poses, noise_px=0.3, seed=50 + t, names=names)
         fit = calibrate(data, [name], cross_validate=False).fits[name]
         assert fit.data.view_names == names
-        P1 = np.asarray(fit.poses)
+        P1 = np.asarray(fit.rt_cam_board)
         p1 = np.einsum("vij,nvj->nvi", rotation_matrix(P1[:, :3]), pf) + P1[None, :, 3:]
         got.append(fit.model.project(p1.mean(axis=1)))
         pred.append(projection_uncertainty(fit, q, distance_m=d, return_covariance=True)[1])

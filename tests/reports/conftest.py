@@ -89,7 +89,7 @@ def make_results(root: Path, n_views: int = 5, seed: int = 1) -> Path:
             "param_std": (np.abs(model.params) * std_scale + 1e-6).tolist(), "correlation": corr.tolist(),
             "rms_per_coordinate_px": rms_co, "rms_per_point_px": rms_pt,
             "per_view_rms_px": per_view, "views": [f"img/view{k:02d}.png" for k in range(n_views)],
-            "poses": poses, "fixed": [],
+            "rt_cam_board": poses, "fixed": [],
             "residuals": {"view": vidx, "point": pidx, "observed_px": obs.tolist(), "residual_px": res.tolist()},
             "outliers": [{"view": "img/view03.png", "point": 7, "residual_px": 3.2, "reason": "beyond 5 sigma"}],
             "warnings": [],

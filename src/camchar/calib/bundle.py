@@ -113,15 +113,18 @@ class CalibData:
 @dataclass
 class Fitted:
     """What a fitting method returns before the common diagnostics: the fitted model, the pose
-    of every view (``rt_cam_board``: rotation vector and translation taking board points into
-    the camera frame, mrcal's naming), the data it was fitted to and the free parameters.
+    of every view, the data it was fitted to and the free parameters.
+
+    ``rt_cam_board`` is ``(V, 6)``, mrcal's naming: per view a rotation vector (Rodrigues)
+    ``r`` and a translation ``t`` in metres taking board coordinates to camera coordinates,
+    ``x_cam = R(r) x_board + t`` (:func:`~camchar.calib.geometry.transform_points`).
 
     ``kind`` is the residual the fit minimised: the model's own
     (:attr:`~camchar.calib.model.CameraModel.residual_kind`) unless given.
     """
 
     model: CameraModel
-    poses: np.ndarray
+    rt_cam_board: np.ndarray
     data: CalibData
     kind: str | None = None
     free: np.ndarray | None = None
@@ -130,11 +133,6 @@ class Fitted:
     def __post_init__(self):
         if self.kind is None:
             self.kind = self.model.residual_kind
-
-    @property
-    def rt_cam_board(self) -> np.ndarray:
-        """``(V, 6)`` pose of each view: board frame to camera frame (the same array as ``poses``)."""
-        return self.poses
 
 
 def synthetic_data(model: CameraModel, board, poses: np.ndarray, noise_px: float = 0.0, seed: int = 0,

@@ -110,7 +110,7 @@ def _fitter(name: str):
 
 def _residuals(fitted: Fitted, data: CalibData | None = None, poses=None):
     data = fitted.data if data is None else data
-    poses = fitted.poses if poses is None else poses
+    poses = fitted.rt_cam_board if poses is None else poses
     _, _, r = evaluate(fitted.model, poses, data, fitted.kind, fitted.free)
     if fitted.kind == "angle":
         # predicted minus observed, in pixel equivalents; unweighted azimuth difference
@@ -140,18 +140,20 @@ def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
         models = []
         for tr in trains:
             try:
-                models.append(_fitter(name)(data.subset_views(tr), (fitted.model, fitted.poses[tr]), dict(opts)).model)
+                start = (fitted.model, fitted.rt_cam_board[tr])
+                models.append(_fitter(name)(data.subset_views(tr), start, dict(opts)).model)
             except Exception:  # noqa: BLE001 - a fold that fails is left out of the estimate
                 models.append(None)
     else:
-        models = [m for m, _ in refit_subsets(fitted.model, fitted.poses, data, fitted.kind, fitted.free, trains)]
+        models = [m for m, _ in refit_subsets(fitted.model, fitted.rt_cam_board, data, fitted.kind, fitted.free,
+                                              trains)]
     errs = []
     for test, m in zip(tests, models):
         if m is None:
             continue
         dte = data.subset_views(test)
-        ps = fit_poses(m, fitted.poses[test], dte, fitted.kind)
-        rpx, _ = _residuals(replace(fitted, model=m, poses=ps, data=dte))
+        ps = fit_poses(m, fitted.rt_cam_board[test], dte, fitted.kind)
+        rpx, _ = _residuals(replace(fitted, model=m, rt_cam_board=ps, data=dte))
         errs.append(np.sum(rpx**2, axis=1))
     if not errs:
         return None, 0
@@ -162,12 +164,12 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None,
                cross_validate: bool = True) -> FitResult:
     """Covariance, residuals, warnings and cross-validation for one :class:`Fitted`."""
     fit_time = time.perf_counter() - t0
-    cov, sigma2, cond = covariance(fitted.model, fitted.poses, fitted.data, fitted.kind, fitted.free)
+    cov, sigma2, cond = covariance(fitted.model, fitted.rt_cam_board, fitted.data, fitted.kind, fitted.free)
     rpx, rrad = _residuals(fitted)
     sd = np.sqrt(np.abs(np.diag(cov)))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)
-    warns = observability_warnings(fitted.model, fitted.poses, fitted.data, cov, corr)
+    warns = observability_warnings(fitted.model, fitted.rt_cam_board, fitted.data, cov, corr)
     if not np.isfinite(cond) or cond > 1e15:
         warns.append("the normal matrix is singular: some parameters are not determined by these data")
     cv, nf = _cross_validate(name, fitted, opts) if cross_validate else (None, 0)
@@ -178,8 +180,8 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None,
     if fitted.kind == "angle":
         extra["ifov_rad_per_px"] = {"azimuth": float(fitted.model.params[0]),
                                     "inclination": float(fitted.model.params[fitted.model.n_terms + 1])}
-    fr = FitResult(name=name, model=fitted.model, poses=fitted.poses, data=fitted.data, kind=fitted.kind,
-                     free=fitted.free, residual_px=rpx, residual_rad=rrad, cov=cov, sigma2=sigma2,
+    fr = FitResult(name=name, model=fitted.model, rt_cam_board=fitted.rt_cam_board, data=fitted.data,
+                     kind=fitted.kind, free=fitted.free, residual_px=rpx, residual_rad=rrad, cov=cov, sigma2=sigma2,
                      outliers=list(outliers or []), warnings=warns, cv_rms_px=cv, cv_folds=nf, fit_time_s=fit_time,
                      files={}, extra=extra)
     _add_uncertainty(fr)
@@ -343,15 +345,15 @@ def screening_model(wide: bool) -> str:
 
 def _screen_fit(name, heik: Fitted, opts) -> Fitted:
     try:
-        return _fitter(name)(heik.data, (heik.model, heik.poses), opts)
+        return _fitter(name)(heik.data, (heik.model, heik.rt_cam_board), opts)
     except (InputError, cv2.error, np.linalg.LinAlgError, ValueError):
         return heik  # the screening model failed: fall back to Heikkilä's residuals
 
 
 def _refit(fitted: Fitted, data: CalibData) -> Fitted:
     """``fitted``'s model refitted to ``data`` (fewer points), warm from its optimum."""
-    model, poses, info = fit_bundle(fitted.model, fitted.poses, data, fitted.kind, fitted.free)
-    return replace(fitted, model=model, poses=poses, data=data, extra={**fitted.extra, "solver": info})
+    model, poses, info = fit_bundle(fitted.model, fitted.rt_cam_board, data, fitted.kind, fitted.free)
+    return replace(fitted, model=model, rt_cam_board=poses, data=data, extra={**fitted.extra, "solver": info})
 
 
 @dataclass
@@ -436,18 +438,18 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
         bad = now
         data = full.select(~bad)
         if scr is heik:
-            heik = scr = calibrate_heikkila1997(data, start=(start[0], heik.poses, start[2]), initial=heik.model)
+            heik = scr = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model)
         else:
             scr = _refit(scr, data)
     if scr is not heik and bad.any():  # Heikkilä's fit once more, on the screened points
-        heik = calibrate_heikkila1997(data, start=(start[0], heik.poses, start[2]), initial=heik.model)
-    opts["closed_form"] = (start[0], heik.poses, start[2])
+        heik = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model)
+    opts["closed_form"] = (start[0], heik.rt_cam_board, start[2])
     outliers = list(blunders) + [
         {"view": full.view_names[full.view[i]], "point": int(full.point[i]), "residual_px": float(norm[i]),
          "reason": f"residual {norm[i]:.2f} px > {OUTLIER_K:g} x robust sigma {sigma:.3f} px "
                    f"(median absolute residual) in the {screen} screening fit"} for i in np.flatnonzero(bad)]
     heik_time = time.perf_counter() - t0
-    _, _, cond = covariance(heik.model, heik.poses, heik.data, "pixel", heik.free)
+    _, _, cond = covariance(heik.model, heik.rt_cam_board, heik.data, "pixel", heik.free)
     if not np.isfinite(cond) or cond > 1e16:
         raise InputError("degenerate geometry: the views do not determine the camera (all boards in one "
                          "plane or pose?)", src)
@@ -528,7 +530,7 @@ def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
         else:
             # seeded by the screening fit: Heikkilä's, or for a wide lens the fisheye model's,
             # whose rays are much closer to any other wide model's optimum
-            fitted = _fitter(name)(heik.data, (scr.model, scr.poses), prep.opts)
+            fitted = _fitter(name)(heik.data, (scr.model, scr.rt_cam_board), prep.opts)
         return finish_fit(name, fitted, t1, prep.opts, prep.outliers, prep.cross_validate), None
     except (InputError, ImportError) as e:
         return None, f"{name}: not fitted: {getattr(e, 'message', None) or e}"

@@ -1,6 +1,6 @@
 """Fit results and the ``calibration.json`` file (schema ``camchar.calibration/1``).
 
-A :class:`FitResult` keeps everything one fit produced (model, poses, the observations it used,
+A :class:`FitResult` keeps everything one fit produced (model, view poses, the observations it used,
 residuals, covariance, diagnostics) so that reports and ``camchar convert`` need nothing else.
 A :class:`CalibrationResult` holds the fits of one calibration run and writes
 ``calibration.json``::
@@ -25,7 +25,8 @@ A :class:`CalibrationResult` holds the fits of one calibration run and writes
           "rms_angle_rad": 2.1e-4 | null,            # angle models: sqrt(mean squared ray angle)
           "per_view_rms_px": [...],                  # per-point RMS within each used view
           "views": ["img1.png", ...],                # names of the used views (index = residuals.view)
-          "poses": [[rx, ry, rz, tx, ty, tz], ...],  # board -> camera, Rodrigues + metres
+          "rt_cam_board": [[rx, ry, rz, tx, ty, tz], ...],  # board -> camera: x_cam = R(r) x_board + t
+                                                     # (Rodrigues, metres); "poses" in older files
           "residuals": {"view": [...], "point": [...], "observed_px": [[c, r], ...],
                         "residual_px": [[dc, dr], ...],   # model minus observed (pixel equivalents)
                         "residual_rad": [[daz, del], ...] | null},
@@ -105,11 +106,16 @@ def _arr(a):
 
 @dataclass
 class FitResult:
-    """One fitted model with its data, residuals, uncertainties and diagnostics."""
+    """One fitted model with its data, residuals, uncertainties and diagnostics.
+
+    ``rt_cam_board`` is ``(V, 6)``, mrcal's naming: per used view a rotation vector (Rodrigues)
+    ``r`` and a translation ``t`` in metres taking board coordinates to camera coordinates,
+    ``x_cam = R(r) x_board + t`` (:func:`~camchar.calib.geometry.transform_points`).
+    """
 
     name: str
     model: CameraModel
-    poses: np.ndarray
+    rt_cam_board: np.ndarray
     data: CalibData
     kind: str
     free: np.ndarray
@@ -125,11 +131,6 @@ class FitResult:
     files: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
     imagecal_approximation: list | None = None
-
-    @property
-    def rt_cam_board(self) -> np.ndarray:
-        """``(V, 6)`` pose of each view, board frame to camera frame (mrcal's name; the array ``poses``)."""
-        return self.poses
 
     @property
     def param_std(self) -> np.ndarray:
@@ -181,7 +182,7 @@ class FitResult:
             "rms_angle_rad": self.rms_angle_rad,
             "per_view_rms_px": _arr(self.per_view_rms_px),
             "views": list(self.data.view_names),
-            "poses": _arr(self.poses),
+            "rt_cam_board": _arr(self.rt_cam_board),
             "residuals": {
                 "view": self.data.view.tolist(), "point": self.data.point.tolist(),
                 "observed_px": _arr(self.data.pixels), "residual_px": _arr(self.residual_px),
@@ -311,7 +312,7 @@ class StoredFit:
     rms_angle_rad: float | None = None
     per_view_rms_px: np.ndarray | None = None  # (V,) NaN for a view without points
     views: tuple[str, ...] = ()
-    poses: np.ndarray | None = None  # (V, 6)
+    rt_cam_board: np.ndarray | None = None  # (V, 6) board -> camera: rotation vector, translation (m)
     residuals: Residuals | None = None
     outliers: tuple[Outlier, ...] = ()
     warnings: tuple[str, ...] = ()
@@ -486,7 +487,8 @@ def _read_fit(rd: _Reader, name: str, m) -> StoredFit:
     extra = rd.obj(m.get("extra"), f"{w}.extra")
     unc, unc_err = _read_uncertainty(rd, m.get("uncertainty", extra.get("uncertainty")), w)
     corr = rd.array(m.get("correlation"), f"{w}.correlation", len(names)) if m.get("correlation") else None
-    poses = rd.array(m.get("poses"), f"{w}.poses", 6) if m.get("poses") else None
+    key = "rt_cam_board" if m.get("rt_cam_board") else "poses"  # "poses" in files written before the rename
+    rt = rd.array(m.get(key), f"{w}.{key}", 6) if m.get(key) else None
     return StoredFit(
         name=name, camera=camera, model=md, param_names=names, params=params, param_std=sd,
         fixed=rd.strs(m.get("fixed"), f"{w}.fixed"), correlation=corr,
@@ -494,7 +496,7 @@ def _read_fit(rd: _Reader, name: str, m) -> StoredFit:
         **{k: rd.num(m.get(k), f"{w}.{k}") for k in ("rms_per_coordinate_px", "rms_per_point_px", "rms_angle_rad",
                                                      "cv_rms_px", "fit_time_s")},
         per_view_rms_px=rd.array(m.get("per_view_rms_px"), f"{w}.per_view_rms_px"),
-        views=rd.strs(m.get("views"), f"{w}.views"), poses=poses, residuals=res, outliers=tuple(outl),
+        views=rd.strs(m.get("views"), f"{w}.views"), rt_cam_board=rt, residuals=res, outliers=tuple(outl),
         warnings=rd.strs(m.get("warnings"), f"{w}.warnings"), cv_folds=rd.int_(m.get("cv_folds"), w) or 0,
         fov_deg={k: rd.num(v, f"{w}.fov_deg.{k}") for k, v in rd.obj(m.get("fov_deg"), f"{w}.fov_deg").items()},
         files={str(k): str(v) for k, v in rd.obj(m.get("files"), f"{w}.files").items() if v},

@@ -88,7 +88,7 @@ def _mrcal_inputs(fit):
     idx = np.column_stack([np.arange(V), np.zeros(V), -np.ones(V)]).astype(np.int32)
     return dict(
         intrinsics=np.asarray(fit.model.params, float)[None, :].copy(), rt_cam_ref=np.zeros((0, 6)),
-        rt_ref_frame=np.asarray(fit.poses, float).copy(), points=None,
+        rt_ref_frame=np.asarray(fit.rt_cam_board, float).copy(), points=None,
         observations_board=_board_observations(data, board), indices_frame_camintrinsics_camextrinsics=idx,
         observations_point=None, indices_point_camintrinsics_camextrinsics=None,
         lensmodel=fit.model.lensmodel, imagersizes=np.array([data.image_size], dtype=np.int32),
@@ -127,7 +127,7 @@ class _State:
     def __init__(self, fit):
         free = np.asarray(fit.free, bool)
         self.V = V = fit.data.n_views
-        r, d_par, d_pose = _residual_blocks(fit.model, np.asarray(fit.poses, float), fit.data, fit.kind)
+        r, d_par, d_pose = _residual_blocks(fit.model, np.asarray(fit.rt_cam_board, float), fit.data, fit.kind)
         d_c = d_par[:, :, free]
         self.nf = nf = d_c.shape[2]
         self.n = n = nf + 6 * V
@@ -263,7 +263,7 @@ def working_distance(fit) -> float:
     0.5
     """
     data = fit.data
-    pc = transform_points(np.asarray(fit.poses, float), data.view, data.object_points)
+    pc = transform_points(np.asarray(fit.rt_cam_board, float), data.view, data.object_points)
     cnt = np.bincount(data.view, minlength=data.n_views)
     cen = np.stack([np.bincount(data.view, pc[:, k], minlength=data.n_views) for k in range(3)], axis=1)
     seen = cnt > 0
@@ -273,7 +273,7 @@ def working_distance(fit) -> float:
 def _dq_db(fit, pixels: np.ndarray, distance_m: float):
     """``(N, 2, n)`` sensitivities of the mean-frames reprojection and the valid-pixel mask."""
     model = fit.model
-    poses = np.asarray(fit.poses, float)
+    poses = np.asarray(fit.rt_cam_board, float)
     V = poses.shape[0]
     free = np.asarray(fit.free, bool)
     n_state = int(free.sum()) + 6 * V

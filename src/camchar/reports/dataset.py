@@ -92,12 +92,12 @@ def section_data(doc, res: Results) -> None:
 def _pose_fit(cr: CalibrationSet):
     """The recommended fit (else the first) when it stores board poses."""
     fit = cr.cal.recommended_fit or next(iter(cr.models.values()), None)
-    return fit if fit is not None and fit.poses is not None and len(fit.poses) else None
+    return fit if fit is not None and fit.rt_cam_board is not None and len(fit.rt_cam_board) else None
 
 
 def _draw_poses(ax, fit, det, size) -> None:
     if fit is not None:
-        P = fit.poses  # [rx, ry, rz, tx, ty, tz] board -> camera
+        P = fit.rt_cam_board  # [rx, ry, rz, tx, ty, tz] board -> camera
         ax.scatter(np.linalg.norm(P[:, 3:], axis=1), board_tilts_deg(P), c=np.arange(len(P)), s=12, cmap="viridis")
         ax.set_xlabel("board distance (m)")
         ax.set_ylabel("board tilt from fronto-parallel (deg)")
