@@ -16,10 +16,10 @@ import numpy as np
 from camchar.calib import PinholeBrown
 from camchar.calib.bundle import covariance, synthetic_data
 from camchar.calib.diagnostics import projection_diff
-from camchar.calib.geometry import rotation_matrix
 from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
 from camchar.calib.polyfit import fit_polyangle
+from camchar.synth.poses import random_rt_cam_board
 from camchar.targets import Board
 
 BOARD = Board("chessboard", 9, 6, 0.026)
@@ -39,16 +39,8 @@ ORDINARY = PinholeBrown((640, 480), fx=520.0, fy=522.0, cx=322.0, cy=236.0, k1=-
 
 
 def poses_for(n, seed, dist=(0.18, 0.35), spread=(0.15, 0.12), tilt=0.45):
-    rng = np.random.default_rng(seed)
-    c = BOARD.object_points().mean(axis=0)
-    out = []
-    for _ in range(n):
-        r = rng.normal(0, tilt, 3)
-        r[2] = rng.normal(0, 0.2)
-        t = -rotation_matrix(r) @ c + [rng.uniform(-spread[0], spread[0]), rng.uniform(-spread[1], spread[1]),
-                                       rng.uniform(*dist)]
-        out.append(np.r_[r, t])
-    return np.array(out)
+    """Board poses looking at the board centre from varied tilts, spread over the image."""
+    return random_rt_cam_board(BOARD, n, seed, dist_m=dist, spread_m=spread, tilt_rad=tilt)
 
 
 def cv_lists(data):

@@ -29,6 +29,7 @@ from camchar.calib.calibrate import calibrate
 from camchar.calib.geometry import rotation_matrix
 from camchar.calib.polyfit import poly_from_model
 from camchar.calib.uncertainty import _State, _covariances, _dq_db, _mrcal_inputs, uncertainty_summary
+from camchar.synth.poses import random_rt_cam_board
 from camchar.targets import Board
 
 BOARD = Board("chessboard", 9, 6, 0.026)
@@ -41,16 +42,7 @@ NAMES = ("centre", "top_left", "top_right", "bottom_left", "bottom_right", "mid_
 
 def poses_for(n, seed, dist=(0.22, 0.42), spread=(0.16, 0.12), tilt=0.45):
     """Board poses looking at the board centre from varied tilts, spread over the image."""
-    rng = np.random.default_rng(seed)
-    c = BOARD.object_points().mean(axis=0)
-    out = []
-    for _ in range(n):
-        r = rng.normal(0, tilt, 3)
-        r[2] = rng.normal(0, 0.2)
-        t = -rotation_matrix(r) @ c + [rng.uniform(-spread[0], spread[0]), rng.uniform(-spread[1], spread[1]),
-                                       rng.uniform(*dist)]
-        out.append(np.r_[r, t])
-    return np.array(out)
+    return random_rt_cam_board(BOARD, n, seed, dist_m=dist, spread_m=spread, tilt_rad=tilt)
 
 
 EYECAM = PinholeBrown((768, 576), fx=609.6, fy=609.6, cx=383.5, cy=287.5, k1=-0.32, k2=0.09)

@@ -39,50 +39,50 @@ def _figure():
     return fig, fig.subplots()
 
 
-def figure_extinction_vs_altitude(report: dict):
-    """Total extinction (km^-1, log) against altitude (km), one line per LED."""
+def _per_led_figure(series: dict, draw, also=None, **labels):
+    """One line per LED: ``draw(ax, name, values)`` for each ``series`` item, then ``also(ax)``
+    (reference lines), the axis ``labels`` and a legend."""
     fig, ax = _figure()
-    c = report["curves"]["extinction_vs_altitude"]
-    for name, v in c["total_km"].items():
-        ax.semilogx(v, c["altitude_km"], label=name)
-    ax.set(xlabel="extinction (km$^{-1}$)", ylabel="altitude (km)", title="Elterman extinction")
+    for name, v in series.items():
+        draw(ax, name, v)
+    if also is not None:
+        also(ax)
+    ax.set(**labels)
     ax.legend(fontsize=7)
     return fig
+
+
+def figure_extinction_vs_altitude(report: dict):
+    """Total extinction (km^-1, log) against altitude (km), one line per LED."""
+    c = report["curves"]["extinction_vs_altitude"]
+    return _per_led_figure(c["total_km"], lambda ax, name, v: ax.semilogx(v, c["altitude_km"], label=name),
+                           xlabel="extinction (km$^{-1}$)", ylabel="altitude (km)", title="Elterman extinction")
 
 
 def figure_transmittance_vs_range(report: dict):
     """Horizontal-path transmittance against range (m, log) at the mission altitude."""
-    fig, ax = _figure()
     c = report["curves"]["transmittance_vs_range"]
-    for name, v in c["transmittance"].items():
-        ax.semilogx(c["range_m"], v, label=name)
-    ax.set(xlabel="range (m)", ylabel="transmittance",
-           title=f"Horizontal path at {report['inputs']['altitude_km']:g} km")
-    ax.legend(fontsize=7)
-    return fig
+    return _per_led_figure(c["transmittance"], lambda ax, name, v: ax.semilogx(c["range_m"], v, label=name),
+                           xlabel="range (m)", ylabel="transmittance",
+                           title=f"Horizontal path at {report['inputs']['altitude_km']:g} km")
 
 
 def figure_snr_vs_range(report: dict):
     """Camera SNR of each LED against range (log-log), with the detection threshold."""
-    fig, ax = _figure()
     c = report["curves"]["snr_vs_range"]
-    for name, v in c["snr"].items():
-        ax.loglog(c["range_m"], np.maximum(np.asarray(v, float), 1e-3), label=name)
-    ax.axhline(c["threshold"], color="k", ls="--", lw=1, label=f"threshold {c['threshold']:g}")
-    ax.set(xlabel="range (m)", ylabel="SNR", title="Camera SNR of the LED")
-    ax.legend(fontsize=7)
-    return fig
+    return _per_led_figure(
+        c["snr"], lambda ax, name, v: ax.loglog(c["range_m"], np.maximum(np.asarray(v, float), 1e-3), label=name),
+        also=lambda ax: ax.axhline(c["threshold"], color="k", ls="--", lw=1, label=f"threshold {c['threshold']:g}"),
+        xlabel="range (m)", ylabel="SNR", title="Camera SNR of the LED")
 
 
 def figure_range_vs_background(report: dict):
     """Largest detection range (m) against background luminance (cd/m^2), log-log."""
-    fig, ax = _figure()
     c = report["curves"]["range_vs_background"]
-    for name, v in c["max_range_m"].items():
-        ax.loglog(c["luminance_cd_m2"], np.maximum(np.asarray(v, float), 1e-2), label=name)
-    ax.set(xlabel="background luminance (cd/m$^2$)", ylabel="max detection range (m)", title="Detection range")
-    ax.legend(fontsize=7)
-    return fig
+    return _per_led_figure(
+        c["max_range_m"],
+        lambda ax, name, v: ax.loglog(c["luminance_cd_m2"], np.maximum(np.asarray(v, float), 1e-2), label=name),
+        xlabel="background luminance (cd/m$^2$)", ylabel="max detection range (m)", title="Detection range")
 
 
 #: The report's figures: file stem -> function(report) -> Figure.

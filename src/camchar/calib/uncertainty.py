@@ -417,9 +417,7 @@ def uncertainty_map(fit, grid: tuple[int, int] = (32, 24), distance_m: float | N
     nx, ny = (int(g) for g in grid)
     if nx < 2 or ny < 2:
         raise InputError(f"the uncertainty grid needs at least 2 x 2 points, got {grid}")
-    w, h = fit.model.image_size
-    cols, rows = np.linspace(0, w - 1, nx), np.linspace(0, h - 1, ny)
-    pixels = np.stack(np.meshgrid(cols, rows), axis=-1)
+    cols, rows, pixels = _grid(fit.model.image_size, grid)
     d = _distance(fit, distance_m)
     sd = projection_uncertainty(fit, pixels, d)
     return {"cols": cols, "rows": rows, "pixels": pixels, "stdev_px": sd, "distance_m": d,
@@ -427,6 +425,28 @@ def uncertainty_map(fit, grid: tuple[int, int] = (32, 24), distance_m: float | N
 
 
 _CORNERS = ("top_left", "top_right", "bottom_left", "bottom_right")
+
+
+def _grid(image_size, grid):
+    """``(nx, ny)`` pixels edge to edge (pixel 0 to ``w - 1``): cols ``(nx,)``, rows ``(ny,)``,
+    pixels ``(ny, nx, 2)``."""
+    nx, ny = (int(g) for g in grid)
+    w, h = image_size
+    cols, rows = np.linspace(0, w - 1, nx), np.linspace(0, h - 1, ny)
+    return cols, rows, np.stack(np.meshgrid(cols, rows), axis=-1)
+
+
+def _centre_and_corners(image_size) -> np.ndarray:
+    """``(5, 2)`` pixels: the image centre, then the corner pixels in :data:`_CORNERS` order."""
+    w, h = image_size
+    return np.array([[(w - 1) / 2, (h - 1) / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]], float)
+
+
+def _summary(d: float, distance_m: float | None, near: np.ndarray, far: np.ndarray) -> dict:
+    """The :func:`uncertainty_summary` record from the centre and corner figures."""
+    return {"what": WHAT, "method": METHOD, "distance_m": float(d),
+            "distance_source": "median board distance" if distance_m is None else "given",
+            "at_distance": _at(near), "at_infinity": _at(far)}
 
 
 def _f(x):
@@ -470,15 +490,12 @@ def uncertainty_summary(fit, distance_m: float | None = None) -> dict:
     --------
     See the module docstring.
     """
-    w, h = fit.model.image_size
-    pix = np.array([[(w - 1) / 2, (h - 1) / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]], float)
+    pix = _centre_and_corners(fit.model.image_size)
     d = _distance(fit, distance_m)
     st = _State(fit)
     near = _worst_direction(_covariances(fit, pix, d, st))
     far = _worst_direction(_covariances(fit, pix, np.inf, st))
-    return {"what": WHAT, "method": METHOD, "distance_m": float(d),
-            "distance_source": "median board distance" if distance_m is None else "given",
-            "at_distance": _at(near), "at_infinity": _at(far)}
+    return _summary(d, distance_m, near, far)
 
 
 def uncertainty_record(fit, grid: tuple[int, int] = (16, 12), distance_m: float | None = None) -> dict:
@@ -505,20 +522,15 @@ def uncertainty_record(fit, grid: tuple[int, int] = (16, 12), distance_m: float 
     >>> len(r["grid_px"]), r["summary"]["at_distance"]["centre_px"] <= r["max_px"]
     (20, True)
     """
-    nx, ny = (int(g) for g in grid)
-    w, h = fit.model.image_size
-    cols, rows = np.linspace(0, w - 1, nx), np.linspace(0, h - 1, ny)
-    grid_px = np.stack(np.meshgrid(cols, rows), axis=-1).reshape(-1, 2)
-    pix = np.array([[(w - 1) / 2, (h - 1) / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]], float)
+    grid_px = _grid(fit.model.image_size, grid)[2].reshape(-1, 2)
+    pix = _centre_and_corners(fit.model.image_size)
     d = _distance(fit, distance_m)
     st = _State(fit)
     sd = _worst_direction(_covariances(fit, np.concatenate([grid_px, pix]), d, st))
     far = _worst_direction(_covariances(fit, pix, np.inf, st))
     grid_sd, near = sd[:-5], sd[-5:]
     fin = grid_sd[np.isfinite(grid_sd)]
-    summary = {"what": WHAT, "method": METHOD, "distance_m": float(d),
-               "distance_source": "median board distance" if distance_m is None else "given",
-               "at_distance": _at(near), "at_infinity": _at(far)}
+    summary = _summary(d, distance_m, near, far)
     return {"what": WHAT, "method": METHOD, "distance_m": float(d), "grid_px": grid_px.tolist(),
             "stdev_px": [_f(v) for v in grid_sd], "median_px": _f(np.median(fin)) if fin.size else None,
             "max_px": _f(fin.max()) if fin.size else None, "summary": summary}

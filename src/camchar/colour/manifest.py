@@ -21,13 +21,11 @@ Examples
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from camchar.errors import InputError
-from camchar.io.csvfile import parse_csv
+from camchar.io.csvfile import csv_text, parse_csv
 from camchar.io.numbers import MAX_SIDE_PX, parse_number
 from camchar.io.textfile import read_text
 
@@ -117,15 +115,9 @@ def read_manifest(path: str | Path) -> list[Region]:
 
 def manifest_csv(regions: list[Region], comments: list[str] = ()) -> str:
     """Manifest CSV text for ``regions``."""
-    out = io.StringIO()
-    for c in comments:
-        out.write(f"# {c}\n")
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow(MANIFEST_COLUMNS)
-    for r in regions:
-        d = r.to_dict()
-        w.writerow(["" if d[c] is None else d[c] for c in MANIFEST_COLUMNS])
-    return out.getvalue()
+    dicts = (r.to_dict() for r in regions)
+    return csv_text(MANIFEST_COLUMNS, (["" if d[c] is None else d[c] for c in MANIFEST_COLUMNS] for d in dicts),
+                    comments)
 
 
 def write_manifest(path: str | Path, regions: list[Region], comments: list[str] = (), force: bool = False) -> Path:

@@ -25,8 +25,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import re
 from dataclasses import asdict, dataclass, field, replace
@@ -35,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from camchar.errors import InputError
-from camchar.io.csvfile import parse_csv
+from camchar.io.csvfile import csv_text, parse_csv
 from camchar.io.numbers import parse_number
 from camchar.io.textfile import read_text
 
@@ -275,14 +273,7 @@ def _cells(r: Row, nd=None) -> list[str]:
 
 def table_csv(rows: list[Row], header_comments: list[str] = ()) -> str:
     """The rows as ``--from-table`` CSV text (6 decimals), with ``#`` comment lines first."""
-    out = io.StringIO()
-    for c in header_comments:
-        out.write(f"# {c}\n")
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow(COLUMNS)
-    for r in rows:
-        w.writerow(_cells(r))
-    return out.getvalue()
+    return csv_text(COLUMNS, (_cells(r) for r in rows), header_comments)
 
 
 def write_table_csv(path: str | Path, rows: list[Row], header_comments: list[str] = (), force=True) -> Path:

@@ -1,4 +1,4 @@
-"""One reader for camchar's commented CSV files (tables, manifests, control points, markers).
+"""One reader (and writer) for camchar's commented CSV files (tables, manifests, control points, markers).
 
 Lines starting with ``#`` and blank lines are skipped (provenance headers); the first other
 line is the header. The reader is BOM-tolerant and binary-safe (:mod:`camchar.io.textfile`),
@@ -18,13 +18,14 @@ camchar.errors.InputError: m.csv:2: 1 fields, the header has 2 (label,x_m)
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass, field
 from typing import Iterable
 
 from camchar.errors import InputError
 from camchar.io.textfile import decode_text, read_text
 
-__all__ = ["CsvTable", "parse_csv", "read_csv"]
+__all__ = ["CsvTable", "parse_csv", "read_csv", "csv_text"]
 
 
 @dataclass
@@ -93,3 +94,23 @@ def parse_csv(text: str, path=None, required: Iterable[str] = (), allow_short: b
 def read_csv(path, required: Iterable[str] = (), **kw) -> CsvTable:
     """Read and parse a commented CSV file (see :func:`parse_csv`)."""
     return parse_csv(read_text(path, kw.get("what", "CSV")), path, required, **kw)
+
+
+def csv_text(header: Iterable[str], rows: Iterable[Iterable], comments: Iterable[str] = ()) -> str:
+    """CSV text that :func:`parse_csv` reads back: ``# comment`` lines, the header, the rows.
+
+    Examples
+    --------
+    >>> text = csv_text(["label", "x_m"], [["A", 1.5], ["B", 2]], comments=["made by hand"])
+    >>> text
+    '# made by hand\\nlabel,x_m\\nA,1.5\\nB,2\\n'
+    >>> [r["x_m"] for _, r in parse_csv(text).rows]
+    ['1.5', '2']
+    """
+    out = io.StringIO()
+    for c in comments:
+        out.write(f"# {c}\n")
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return out.getvalue()

@@ -48,11 +48,12 @@ import cv2
 import numpy as np
 
 from camchar.calib import CameraModel
+from camchar.calib.geometry import rotation_matrix
 from camchar.errors import InputError
 from camchar.synth.patterns import sheet_bounds
 from camchar.targets import Board
 
-__all__ = ["Pose", "sample_poses", "project_board_points", "TARGET_FRACTIONS", "POSE_AIMS"]
+__all__ = ["Pose", "sample_poses", "random_rt_cam_board", "project_board_points", "TARGET_FRACTIONS", "POSE_AIMS"]
 
 #: Where the board centre is aimed, as fractions of (width, height): centre, corners, edges.
 TARGET_FRACTIONS = np.array([
@@ -354,3 +355,52 @@ def sample_poses(
                              f"of a {w}x{h} camera (board too large or too small for the image?)")
         poses.append(pose)
     return poses
+
+
+def random_rt_cam_board(board: Board, n_views: int, seed: int = 0, dist_m: tuple[float, float] = (0.25, 0.45),
+                        spread_m: tuple[float, float] = (0.1, 0.08), tilt_rad: float = 0.45,
+                        roll_rad: float = 0.2) -> np.ndarray:
+    """Random board poses for synthetic fits, the board centre in front of the camera.
+
+    Unlike :func:`sample_poses` no camera is needed and nothing checks that the board stays in
+    the image: the rotation vector is Gaussian (``tilt_rad`` about x and y, ``roll_rad`` about
+    the optical axis) and the board centre lands at a uniform ``(x, y)`` within ``+-spread_m``
+    of the axis, at a uniform depth in ``dist_m``.
+
+    Parameters
+    ----------
+    board : Board
+    n_views : int
+    seed : int
+        Same seed, same poses.
+    dist_m : (float, float)
+        Depth range of the board centre (m).
+    spread_m : (float, float)
+        Largest sideways and vertical offset of the board centre (m).
+    tilt_rad, roll_rad : float
+        Standard deviations of the rotation-vector components (x and y; z).
+
+    Returns
+    -------
+    rt_cam_board : (n_views, 6) ndarray
+        Rotation vector and translation (m) per view, board to camera coordinates:
+        ``x_cam = R(r) x_board + t`` (:func:`camchar.calib.geometry.transform_points`).
+
+    Examples
+    --------
+    >>> from camchar.targets import Board
+    >>> board = Board("chessboard", 9, 6, 0.026)
+    >>> rt = random_rt_cam_board(board, 3, seed=1)
+    >>> rt.shape, bool(np.all((rt[:, 5] > 0.2) & (rt[:, 5] < 0.5)))
+    ((3, 6), True)
+    """
+    rng = np.random.default_rng(seed)
+    c = board.object_points().mean(axis=0)
+    out = []
+    for _ in range(n_views):
+        r = rng.normal(0, tilt_rad, 3)
+        r[2] = rng.normal(0, roll_rad)
+        t = -rotation_matrix(r) @ c + np.array([rng.uniform(-spread_m[0], spread_m[0]),
+                                                 rng.uniform(-spread_m[1], spread_m[1]), rng.uniform(*dist_m)])
+        out.append(np.r_[r, t])
+    return np.array(out)
