@@ -10,8 +10,8 @@ interpreter lock, in threads).
 
 The workers belong to the process that started them: on Linux they are killed when it dies
 (``prctl(PR_SET_PDEATHSIG, SIGKILL)``, see prctl(2)), even by ``SIGKILL``; they ignore
-``SIGINT`` (a Ctrl-C reaches the terminal's whole process group), so the parent alone
-handles an interrupt, and stops them.
+``SIGINT`` and ``SIGTERM`` (a Ctrl-C reaches the terminal's whole process group, a ``kill``
+of a service often the group too), so the parent alone handles an interrupt, and stops them.
 
 Examples
 --------
@@ -71,10 +71,15 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+#: What a worker ignores and the parent holds back while forking: the parent's to handle.
+_PARENT_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
 def _init(parent: int, nice: int) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in _PARENT_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
     if hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by the parent while forking
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _PARENT_SIGNALS)  # blocked by the parent while forking
     _die_with_parent(parent)
     cv2.setNumThreads(1)
     if nice:
@@ -86,12 +91,13 @@ def _init(parent: int, nice: int) -> None:
 
 @contextlib.contextmanager
 def _sigint_blocked() -> Iterator[None]:
-    """SIGINT held back in the block (a worker forked meanwhile starts with it blocked, so it
-    ignores a Ctrl-C from its first instruction); one that came meanwhile is delivered after."""
+    """SIGINT and SIGTERM held back in the block (a worker forked meanwhile starts with them
+    blocked, so it ignores them from its first instruction); one that came meanwhile is
+    delivered after."""
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _PARENT_SIGNALS)
     try:
         yield
     finally:
@@ -109,7 +115,7 @@ def _stop(pool: ProcessPoolExecutor, kill: bool) -> None:
 
 def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
     """A :class:`~concurrent.futures.ProcessPoolExecutor` of forked workers (one OpenCV thread
-    each, ignoring SIGINT, killed with this process), started, or ``None`` when
+    each, ignoring SIGINT and SIGTERM, killed with this process), started, or ``None`` when
     :func:`can_fork` says no. Call inside :func:`one_opencv_thread`. A worker that dies (a
     crash in a native library) breaks the pool: its ``map`` raises
     :class:`~concurrent.futures.process.BrokenProcessPool` instead of waiting forever.

@@ -92,6 +92,9 @@ if sys.argv[2] == "close":   # leaving the results early stops the workers
     it.close()
     print("closed")
     sys.exit(0)
+if sys.argv[2] == "SIGTERM":   # as the command line does: a SIGTERM takes a Ctrl-C's path
+    from camchar.cli.common import sigterm_as_interrupt
+    sigterm_as_interrupt()
 try:
     fork_map(slow, [1, 2, 3], 3)
 except KeyboardInterrupt:
@@ -120,10 +123,11 @@ def _wait(pred, timeout=10.0):
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG and /proc are Linux's")
-@pytest.mark.parametrize("how", ["SIGKILL parent", "SIGINT group", "error", "close"])
+@pytest.mark.parametrize("how", ["SIGKILL parent", "SIGINT group", "SIGTERM group", "error", "close"])
 def test_workers_stop_with_their_parent(tmp_path, how):
     # killed with it (even by SIGKILL); a Ctrl-C (SIGINT to the whole group) is the parent's
-    # alone: the workers ignore it and the parent stops them at once, no worker traceback
+    # alone: the workers ignore it and the parent stops them at once, no worker traceback; a
+    # SIGTERM to the group likewise, once the parent turns it into an interrupt
     p = subprocess.Popen([sys.executable, "-c", _LONG, str(tmp_path), how.split()[0]], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
@@ -133,12 +137,13 @@ def test_workers_stop_with_their_parent(tmp_path, how):
         t0 = time.monotonic()
         if how == "SIGKILL parent":
             p.send_signal(signal.SIGKILL)
-        elif how == "SIGINT group":
+        elif how in ("SIGINT group", "SIGTERM group"):
+            sig = signal.SIGINT if how == "SIGINT group" else signal.SIGTERM
             for w in workers:  # the workers alone: ignored
-                os.kill(w, signal.SIGINT)
+                os.kill(w, sig)
             time.sleep(0.5)
             assert all(_alive(w) for w in workers) and p.poll() is None
-            os.killpg(p.pid, signal.SIGINT)
+            os.killpg(p.pid, sig)
         out, err = p.communicate(timeout=30)
         assert time.monotonic() - t0 < 20  # not after the workers' 60 s
         assert _wait(lambda: not any(_alive(w) for w in workers)), workers
@@ -146,5 +151,6 @@ def test_workers_stop_with_their_parent(tmp_path, how):
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
     assert "Traceback" not in err, err
-    expected = {"SIGKILL parent": "", "SIGINT group": "interrupted", "error": "raised bad item", "close": "closed"}
+    expected = {"SIGKILL parent": "", "SIGINT group": "interrupted", "SIGTERM group": "interrupted",
+                "error": "raised bad item", "close": "closed"}
     assert out.strip() == expected[how] and p.returncode == (-9 if how == "SIGKILL parent" else 0), (out, err)

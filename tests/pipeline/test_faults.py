@@ -1,9 +1,10 @@
-"""Faults during a real ``camchar calibrate`` run (a subprocess): SIGINT and SIGKILL, to the
+"""Faults during a real ``camchar calibrate`` run (a subprocess): SIGINT, SIGTERM and SIGKILL, to the
 whole process group or to the main process alone, during detection, during the fits, while the
 model files are written and at the commit, of a first run and of a ``--force`` re-run; and two
 runs at once. After each: ``--out`` holds the complete old results or the complete new ones
 (every file checked against that run's ``calibration.json``), no worker is left running, an
-interrupt is one line on stderr, and the next run leaves no staging folder or lock behind.
+interrupt is one line on stderr (exit 130 for SIGINT, 143 for SIGTERM), and the next run leaves no
+staging folder or lock behind.
 
 The moment of each signal is taken from what the run has put in its staging folder so far."""
 
@@ -69,7 +70,14 @@ CASES = {
     "--force, SIGINT main during the fits": ("new", True, "fits", signal.SIGINT, False),
     "--force from images, SIGKILL main during detection": ("images", True, "detect", signal.SIGKILL, False),
     "first run from images, SIGINT group during detection": ("images", False, "detect", signal.SIGINT, True),
+    "first run, SIGTERM group during the fits": ("new", False, "fits", signal.SIGTERM, True),
+    "first run, SIGTERM main while files are written": ("new", False, "files", signal.SIGTERM, False),
+    "--force, SIGTERM main during the fits": ("new", True, "fits", signal.SIGTERM, False),
+    "--force, SIGTERM group at the commit": ("new", True, "commit", signal.SIGTERM, True),
+    "--force from images, SIGTERM main during detection": ("images", True, "detect", signal.SIGTERM, False),
 }
+#: exit code of a run a signal interrupted (128 + the signal's number, as a shell reports it)
+INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -95,8 +103,8 @@ def test_a_fault_leaves_old_or_new_results_whole(case, tmp_path, inputs, old_res
     before = OLD if with_old else None
     print(f"{case}: exit {p.returncode}, results {'old' if got == OLD else 'none' if got is None else 'new'}")
     assert got == before or (got is not None and got[1] == NEW[1] and (src == "images" or got == NEW)), got
-    if sig == signal.SIGINT:
-        if p.returncode == 130:  # (at the commit, the new results may be in place already)
+    if sig in INTERRUPTED:
+        if p.returncode == INTERRUPTED[sig]:  # (at the commit, the new results may be in place already)
             assert stderr == "error: interrupted\n" and (got == before or stage == "commit")
         else:  # the run had finished when the signal came
             assert p.returncode in (0, 1) and got != before, (p.returncode, stderr)

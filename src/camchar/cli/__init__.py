@@ -95,7 +95,7 @@ def __getattr__(name: str):
 def main() -> None:
     """Console-script entry point (also ``python -m camchar``): runs the command named on the
     command line and exits with its code; a Ctrl-C outside a command's own handling is one
-    line and exit code 130.
+    line and exit code 130, a SIGTERM the same with 143 (:func:`~camchar.cli.common.sigterm_as_interrupt`).
 
     When the command is done, the objects alive then (the modules of NumPy, SciPy, OpenCV,
     mrcal, and the results) are moved out of the garbage collector's view (``gc.freeze``):
@@ -104,10 +104,13 @@ def main() -> None:
     import gc
     import sys
 
+    from camchar.cli.common import interrupt_exit_code, sigterm_as_interrupt
+
+    sigterm_as_interrupt()
     try:
         build_app(_requested(sys.argv[1:]))()
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         print("error: interrupted", file=sys.stderr)
-        sys.exit(130)
+        sys.exit(interrupt_exit_code(e))
     finally:
         gc.freeze()

@@ -1,7 +1,9 @@
 """What every camchar command shares: output settings, one-line errors, exit codes, progress.
 
 Exit codes: 0 success, 1 partial (some inputs rejected, the rest done), 2 usage or fatal
-input error. Commands are thin: parse, call one library function, print a short summary.
+input error, 130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM: :func:`sigterm_as_interrupt`
+turns it into the same path as a Ctrl-C). Commands are thin: parse, call one library function,
+print a short summary.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ import contextlib
 import functools
 import os
 import json
+import signal
 import sys
 import traceback
 import warnings
@@ -24,7 +27,8 @@ from camchar.io.atomic import json_default
 
 __all__ = [
     "EXIT_OK", "EXIT_PARTIAL", "EXIT_FATAL", "state", "console", "err_console",
-    "handle_errors", "fail", "print_json", "progress", "info", "quiet_numpy",
+    "handle_errors", "fail", "print_json", "progress", "info", "quiet_numpy", "Terminated",
+    "sigterm_as_interrupt", "interrupt_exit_code",
 ]
 
 EXIT_OK, EXIT_PARTIAL, EXIT_FATAL = 0, 1, 2
@@ -44,6 +48,28 @@ err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 if not console.is_terminal and "COLUMNS" not in os.environ:
     # Piped or captured output: rich would squeeze tables to 80 columns and elide numbers.
     console.width = 160
+
+
+class Terminated(KeyboardInterrupt):
+    """A SIGTERM, raised where the process is when it comes: a :class:`KeyboardInterrupt`, so
+    whatever a Ctrl-C undoes (a staging folder, a lock, worker processes) is undone alike."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: the clean-up it starts is not cut short
+    raise Terminated()
+
+
+def sigterm_as_interrupt() -> None:
+    """From now on a SIGTERM to this process raises :class:`Terminated` in its main thread
+    (exit code 143, ``128 + SIGTERM`` as a shell reports a killed process). Call from the
+    main thread (the command-line entry point)."""
+    signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+def interrupt_exit_code(e: KeyboardInterrupt) -> int:
+    """130 for a Ctrl-C (``128 + SIGINT``), 143 for a SIGTERM (``128 + SIGTERM``)."""
+    return 128 + (signal.SIGTERM if isinstance(e, Terminated) else signal.SIGINT)
 
 
 def info(message: str) -> None:
@@ -101,8 +127,8 @@ def handle_errors(func: Callable[..., T]) -> Callable[..., T]:
             if state.verbose:
                 traceback.print_exc()
             fail(str(e), e.exit_code)
-        except KeyboardInterrupt:
-            fail("interrupted", 130)
+        except KeyboardInterrupt as e:
+            fail("interrupted", interrupt_exit_code(e))
         except OSError as e:
             if state.verbose:
                 traceback.print_exc()
