@@ -115,6 +115,10 @@ def pose_csv(which, maker):
     return make
 
 
+def pose_images(maker):
+    return lambda d, f: ["pose", "-c", str(f["imagecal"]), "--markers", str(f["markers"]), "--images", str(maker(d, f))]
+
+
 def calibrate(maker):
     return lambda d, f: ["calibrate", str(maker(d, f)), "--out", str(d / "cal"), "--models", "heikkila"]
 
@@ -458,6 +462,16 @@ CASES: list[Case] = [
     Case("pose-sigma-nan", lambda d, f: pose_avi1(lambda d, f: f["avi1"])(d, f) + ["--sigma", "nan"], "--sigma"),
     Case("pose-sigma-negative", lambda d, f: pose_avi1(lambda d, f: f["avi1"])(d, f) + ["--sigma", "-1"], "--sigma"),
     Case("pose-camera-5", lambda d, f: pose_avi1(lambda d, f: f["avi1"])(d, f) + ["--camera", "5"], "cam.imagecal.txt"),
+    # an image bomb is refused from its header (read_image), before a 2.7 GB decode
+    Case("pose-images-bomb", pose_images(_bomb_folder("bomb.png", BOMB, n_good=0)),
+         "bomb.png: the header declares 30000 x 30000"),
+    Case("pose-images-bomb-jpeg-header", pose_images(_bomb_folder(
+        "big.jpg", b"\xff\xd8\xff\xc0\x00\x11\x08\x75\x30\x75\x30\x03\x01\x22\x00\x02\x11\x01\x03\x11\x01"
+        + b"\x00" * 64 + b"\xff\xd9", n_good=0)), "big.jpg: the header declares 30000 x 30000"),
+    Case("pose-images-not-image", pose_images(_bomb_folder("notes.png", b"hello", n_good=0)),
+         "notes.png: not a decodable image"),
+    Case("pose-images-truncated-jpeg", pose_images(_bomb_folder("cut.jpg", b"\xff\xd8\xff\xe0" + b"\0" * 64,
+                                                                n_good=0)), "cut.jpg: truncated JPEG"),
     Case("pose-markers-header-only", pose_csv("markers", _header_only("markers", 1)), "header-only-markers.csv"),
     Case("pose-markers-binary", pose_csv("markers", _bytes("m.csv", BIN)), "m.csv"),
     Case("pose-markers-1e300", pose_csv("markers", _edit("markers", "-0.67", "1e300")), "bad-markers.csv"),
@@ -576,7 +590,7 @@ def test_bad_input(case: Case, tmp_path: Path, valid: Path, monkeypatch):
 
 
 SUBPROCESS = ["detect-bomb-100000", "convert-opencv-fx-0", "ifov-distance-nan", "calibrate-det-no-board",
-              "pose-imagecal-1e300", "colour-table-binary"]
+              "pose-imagecal-1e300", "colour-table-binary", "pose-images-bomb"]
 
 
 @pytest.mark.slow

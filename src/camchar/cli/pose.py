@@ -140,6 +140,9 @@ def _observations(avi1, pixels, images, geometry, model, labelling, sigma):
                 continue
             obs[o.image] = o
             found[o.image] = inf
+        if not obs:  # not one usable input: an error, not a partial batch
+            raise InputError(bad_images[0][1] if len(bad_images) == 1 else
+                             f"none of the {len(bad_images)} images could be used (first: {bad_images[0][1]})")
     return obs, found, bad_images
 
 

@@ -115,15 +115,19 @@ LABELLING_METHODS = {"Solve": label_by_fit, "Clockwise": _label_clockwise_blobs}
 
 def observation_from_image(path, model: CameraModel, geometry: Geometry, method: str = "Solve",
                            sigma_rad: float = 0.004) -> tuple[Observation, dict]:
-    """Find the LEDs in one image and label them (see module docstring)."""
+    """Find the LEDs in one image and label them (see module docstring).
+
+    The image is read by :func:`camchar.detect.image.read_image` (its header checked against
+    the pixel limit before it is decoded): one it refuses raises :class:`InputError` naming it."""
     import cv2
 
     from camchar.colour.blobs import find_leds
+    from camchar.detect.image import read_image
 
     label = dispatch(LABELLING_METHODS, method, "labelling")
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    img, reason = read_image(path, flags=cv2.IMREAD_COLOR)  # the header checked before decoding
     if img is None:
-        raise InputError("cannot read image", path)
+        raise InputError(reason, path)
     img = img[:, :, ::-1]  # OpenCV reads BGR
     h, w = img.shape[:2]
     if (w, h) != tuple(model.image_size):
