@@ -8,11 +8,9 @@ from functools import lru_cache
 from importlib import resources
 
 import numpy as np
-import yaml
 
-from camchar.errors import InputError
 
-__all__ = ["read_text", "read_table", "read_yaml", "provenance"]
+__all__ = ["read_text", "read_table", "provenance"]
 
 
 def read_text(name: str) -> str:
@@ -44,13 +42,3 @@ def numeric_table(name: str) -> tuple[tuple[str, ...], np.ndarray]:
     cols, rows = read_table(name)
     arr = np.array([[float(v) if v.strip() else np.nan for v in r] for r in rows], dtype=float)
     return cols, arr
-
-
-def read_yaml(text: str, path: str | None = None):
-    """Parse YAML, turning parser errors into :class:`InputError` with the line."""
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        raise InputError(f"malformed YAML: {getattr(e, 'problem', e)}", path,
-                         None if mark is None else mark.line + 1) from None

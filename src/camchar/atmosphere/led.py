@@ -40,8 +40,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from camchar.atmosphere._data import read_text, read_yaml
+from camchar.atmosphere._data import read_text
 from camchar.errors import InputError
+from camchar.io.yamlfile import parse_yaml
 
 __all__ = [
     "LedSpec", "load_leds", "get_led", "ohno_width_for_fwhm", "led_spectrum", "photopic_V",
@@ -329,7 +330,7 @@ def load_leds(path=None) -> dict[str, LedSpec]:
         except OSError as e:
             raise InputError(f"cannot read LED file: {e.strerror}", p) from None
         where = str(p)
-    doc = read_yaml(text, where)
+    doc = parse_yaml(text, where)
     if not isinstance(doc, dict) or not isinstance(doc.get("leds"), dict) or not doc["leds"]:
         raise InputError("an LED file needs a non-empty 'leds:' mapping of name -> fields", where)
     return {name: _led_from_entry(name, e, where) for name, e in doc["leds"].items()}

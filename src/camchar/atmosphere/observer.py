@@ -64,9 +64,10 @@ from pathlib import Path
 
 import numpy as np
 
-from camchar.atmosphere._data import read_table, read_text, read_yaml
+from camchar.atmosphere._data import read_table, read_text
 from camchar.atmosphere.led import H_PLANCK, C_LIGHT, K_M, WAVELENGTHS_NM, photopic_V
 from camchar.errors import InputError
+from camchar.io.yamlfile import parse_yaml
 from camchar.registry import dispatch
 
 __all__ = [
@@ -160,7 +161,7 @@ def load_cameras() -> dict[str, CameraSpec]:
     >>> sorted(load_cameras())
     ['eyecam', 'machine-vision']
     """
-    doc = read_yaml(read_text("cameras.yaml"))
+    doc = parse_yaml(read_text("cameras.yaml"))
     return {n: _camera_from_entry(n, e) for n, e in doc["cameras"].items()}
 
 

@@ -86,14 +86,9 @@ def parse_manifest(text: str, source="manifest", yaml_format: bool | None = None
     if yaml_format is None:
         yaml_format = str(source).lower().endswith((".yaml", ".yml"))
     if yaml_format:
-        import yaml
+        from camchar.io.yamlfile import parse_yaml
 
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as e:
-            mark = getattr(e, "problem_mark", None)
-            raise InputError(f"not valid YAML ({getattr(e, 'problem', e)})", source,
-                             None if mark is None else mark.line + 1) from None
+        data = parse_yaml(text, source)
         if isinstance(data, dict):
             data = data.get("regions")
         if not isinstance(data, list) or not all(isinstance(d, dict) for d in data):

@@ -36,6 +36,7 @@ from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_text, check_writable
 from camchar.io.numbers import check_int, check_number
 from camchar.io.textfile import read_text
+from camchar.io.yamlfile import parse_yaml
 
 __all__ = ["format_opencv_yaml", "write_opencv_yaml", "read_opencv_yaml", "can_write_opencv"]
 
@@ -111,14 +112,8 @@ def _read_nodes(path) -> tuple:
     lines = text.splitlines()
     if lines and lines[0].startswith("%YAML"):  # OpenCV writes "%YAML:1.0" or "%YAML 1.2"
         lines = lines[1:]
-    try:
-        doc = yaml.load("\n".join(lines), Loader=_Loader)  # noqa: S506 - a safe loader
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        raise InputError(f"not a readable OpenCV YAML file ({getattr(e, 'problem', None) or 'malformed'})", path,
-                         None if mark is None else mark.line + 1 + (len(text.splitlines()) - len(lines))) from None
-    except RecursionError:
-        raise InputError("not a readable OpenCV YAML file (nested too deeply)", path) from None
+    doc = parse_yaml("\n".join(lines), path, "a readable OpenCV YAML file", _Loader,
+                     first_line=1 + len(text.splitlines()) - len(lines))
     if not isinstance(doc, dict):
         raise InputError("not an OpenCV YAML file (no mapping of camera_matrix, distortion_coefficients, ...)", path)
     K = _matrix(doc, "camera_matrix", path)

@@ -34,6 +34,7 @@ from camchar.errors import InputError
 from camchar.io.atomic import atomic_write_text, check_writable
 from camchar.io.numbers import check_int, check_number
 from camchar.io.textfile import read_text
+from camchar.io.yamlfile import parse_yaml
 
 __all__ = ["format_ros_yaml", "write_ros_yaml", "read_ros_yaml", "ROS_MODEL_NAMES"]
 
@@ -94,14 +95,7 @@ def _read_mat(doc, key, path, shape=None):
 def read_ros_yaml(path) -> CameraModel:
     """Read a ROS camera_info YAML file."""
     text = read_text(path, "YAML")
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        raise InputError(f"not valid YAML ({getattr(e, 'problem', None) or 'malformed'})", path,
-                         None if mark is None else mark.line + 1) from None
-    except RecursionError:
-        raise InputError("not valid YAML (nested too deeply)", path) from None
+    doc = parse_yaml(text, path)
     if not isinstance(doc, dict):
         raise InputError("not a ROS camera_info YAML mapping", path)
     for k in ("image_width", "image_height", "distortion_model"):
