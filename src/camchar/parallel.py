@@ -10,8 +10,9 @@ interpreter lock, in threads).
 
 The workers belong to the process that started them: on Linux they are killed when it dies
 (``prctl(PR_SET_PDEATHSIG, SIGKILL)``, see prctl(2)), even by ``SIGKILL``; they ignore
-``SIGINT`` and ``SIGTERM`` (a Ctrl-C reaches the terminal's whole process group, a ``kill``
-of a service often the group too), so the parent alone handles an interrupt, and stops them.
+``SIGINT`` (a Ctrl-C reaches the terminal's whole process group), so the parent alone
+handles an interrupt, and stops them. ``SIGTERM`` ends a worker at once, whatever handler
+the parent had when it forked (the executor terminates the workers of a broken pool so).
 
 Examples
 --------
@@ -71,13 +72,13 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-#: What a worker ignores and the parent holds back while forking: the parent's to handle.
+#: Held back while forking: a worker must not run the parent's handlers before :func:`_init`.
 _PARENT_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 def _init(parent: int, nice: int) -> None:
-    for sig in _PARENT_SIGNALS:
-        signal.signal(sig, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, _PARENT_SIGNALS)  # blocked by the parent while forking
     _die_with_parent(parent)
@@ -92,8 +93,8 @@ def _init(parent: int, nice: int) -> None:
 @contextlib.contextmanager
 def _sigint_blocked() -> Iterator[None]:
     """SIGINT and SIGTERM held back in the block (a worker forked meanwhile starts with them
-    blocked, so it ignores them from its first instruction); one that came meanwhile is
-    delivered after."""
+    blocked, so it ignores a Ctrl-C from its first instruction and never runs the parent's
+    SIGTERM handler); one that came meanwhile is delivered after."""
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
@@ -115,7 +116,7 @@ def _stop(pool: ProcessPoolExecutor, kill: bool) -> None:
 
 def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
     """A :class:`~concurrent.futures.ProcessPoolExecutor` of forked workers (one OpenCV thread
-    each, ignoring SIGINT and SIGTERM, killed with this process), started, or ``None`` when
+    each, ignoring SIGINT, ended by SIGTERM, killed with this process), started, or ``None`` when
     :func:`can_fork` says no. Call inside :func:`one_opencv_thread`. A worker that dies (a
     crash in a native library) breaks the pool: its ``map`` raises
     :class:`~concurrent.futures.process.BrokenProcessPool` instead of waiting forever.

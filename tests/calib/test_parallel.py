@@ -127,7 +127,7 @@ def _wait(pred, timeout=10.0):
 def test_workers_stop_with_their_parent(tmp_path, how):
     # killed with it (even by SIGKILL); a Ctrl-C (SIGINT to the whole group) is the parent's
     # alone: the workers ignore it and the parent stops them at once, no worker traceback; a
-    # SIGTERM to the group likewise, once the parent turns it into an interrupt
+    # SIGTERM to the group ends the workers and, turned into an interrupt, the parent's work
     p = subprocess.Popen([sys.executable, "-c", _LONG, str(tmp_path), how.split()[0]], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
@@ -137,13 +137,14 @@ def test_workers_stop_with_their_parent(tmp_path, how):
         t0 = time.monotonic()
         if how == "SIGKILL parent":
             p.send_signal(signal.SIGKILL)
-        elif how in ("SIGINT group", "SIGTERM group"):
-            sig = signal.SIGINT if how == "SIGINT group" else signal.SIGTERM
+        elif how == "SIGINT group":
             for w in workers:  # the workers alone: ignored
-                os.kill(w, sig)
+                os.kill(w, signal.SIGINT)
             time.sleep(0.5)
             assert all(_alive(w) for w in workers) and p.poll() is None
-            os.killpg(p.pid, sig)
+            os.killpg(p.pid, signal.SIGINT)
+        elif how == "SIGTERM group":
+            os.killpg(p.pid, signal.SIGTERM)
         out, err = p.communicate(timeout=30)
         assert time.monotonic() - t0 < 20  # not after the workers' 60 s
         assert _wait(lambda: not any(_alive(w) for w in workers)), workers

@@ -75,6 +75,7 @@ CASES = {
     "--force, SIGTERM main during the fits": ("new", True, "fits", signal.SIGTERM, False),
     "--force, SIGTERM group at the commit": ("new", True, "commit", signal.SIGTERM, True),
     "--force from images, SIGTERM main during detection": ("images", True, "detect", signal.SIGTERM, False),
+    "first run from images, SIGTERM group during detection": ("images", False, "detect", signal.SIGTERM, True),
 }
 #: exit code of a run a signal interrupted (128 + the signal's number, as a shell reports it)
 INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}

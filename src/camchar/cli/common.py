@@ -56,8 +56,7 @@ class Terminated(KeyboardInterrupt):
 
 
 def _raise_terminated(signum, frame) -> None:
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: the clean-up it starts is not cut short
-    raise Terminated()
+    raise Terminated()  # (each time, as Python's SIGINT handler raises KeyboardInterrupt)
 
 
 def sigterm_as_interrupt() -> None:

@@ -42,6 +42,7 @@ import contextlib
 import datetime as _dt
 import errno
 import os
+import secrets
 import shutil
 import sys
 import tempfile
@@ -289,8 +290,10 @@ def staged_output(out: str | Path, force: bool = False, legacy: Sequence[str] = 
     with output_lock(out, shown):
         _clean_stale(out)
         _check_replaceable(out, force, legacy, shown)
-        stage = Path(tempfile.mkdtemp(prefix=_beside(out, "staging"), dir=out.parent))
+        # named before it is made, so that an interrupt even as it is made removes it
+        stage = out.parent / (_beside(out, "staging") + secrets.token_hex(6))
         try:
+            stage.mkdir()  # (a name taken would be a stale staging folder: we hold the lock)
             os.chmod(stage, 0o777 & ~_umask())
             yield stage
             _write_marker(stage, what)
