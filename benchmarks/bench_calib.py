@@ -16,10 +16,10 @@ import numpy as np
 from camchar.calib import PinholeBrown
 from camchar.calib.bundle import covariance, synthetic_data
 from camchar.calib.diagnostics import projection_diff
-from camchar.calib.geometry import rotation_matrix
 from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start
 from camchar.calib.inputs import screen_views
 from camchar.calib.polyfit import fit_polyangle
+from camchar.synth.poses import random_rt_cam_board
 from camchar.targets import Board
 
 BOARD = Board("chessboard", 9, 6, 0.026)
@@ -39,16 +39,8 @@ ORDINARY = PinholeBrown((640, 480), fx=520.0, fy=522.0, cx=322.0, cy=236.0, k1=-
 
 
 def poses_for(n, seed, dist=(0.18, 0.35), spread=(0.15, 0.12), tilt=0.45):
-    rng = np.random.default_rng(seed)
-    c = BOARD.object_points().mean(axis=0)
-    out = []
-    for _ in range(n):
-        r = rng.normal(0, tilt, 3)
-        r[2] = rng.normal(0, 0.2)
-        t = -rotation_matrix(r) @ c + [rng.uniform(-spread[0], spread[0]), rng.uniform(-spread[1], spread[1]),
-                                       rng.uniform(*dist)]
-        out.append(np.r_[r, t])
-    return np.array(out)
+    """Board poses looking at the board centre from varied tilts, spread over the image."""
+    return random_rt_cam_board(BOARD, n, seed, dist_m=dist, spread_m=spread, tilt_rad=tilt)
 
 
 def cv_lists(data):
@@ -66,12 +58,12 @@ def _fit_opencv5(data, cam):
     from camchar.calib.opencv_fits import fit_opencv
 
     h = calibrate_heikkila1997(data)
-    return fit_opencv(data, "opencv5", (h.model, h.poses))
+    return fit_opencv(data, "opencv5", (h.model, h.rt_cam_board))
 
 
 def _fit_poly3(data, cam):
     h = calibrate_heikkila1997(data)
-    return fit_polyangle(data, 3, (h.model, h.poses))
+    return fit_polyangle(data, 3, (h.model, h.rt_cam_board))
 
 
 #: model -> fit(data, truth) -> Fitted; the truth camera is in the model's family.
@@ -94,7 +86,7 @@ def honesty(cam, name, trials, views, noise, model="heikkila"):
     for t in range(trials):
         data = synthetic_data(cam, BOARD, poses_for(views, 1000 + t), noise_px=noise, seed=t)
         fit = HONESTY_FITS[model](data, cam)
-        cov, s2, _ = covariance(fit.model, fit.poses, fit.data, fit.kind, fit.free)
+        cov, s2, _ = covariance(fit.model, fit.rt_cam_board, fit.data, fit.kind, fit.free)
         free = fit.free
         z = (fit.model.params[free] - cam.params[free]) / np.sqrt(np.diag(cov))[free]
         z_all.append(z)
@@ -134,7 +126,7 @@ def poly_analysis(orders=(1, 3, 5, 7), noise=0.2):
         print(f"  (b) calibrated on {label}; observations reach {100 * reach:.0f} % of the centre-corner radius")
         for o in orders:
             t0 = time.perf_counter()
-            fit = fit_polyangle(data, o, (h.model, h.poses))
+            fit = fit_polyangle(data, o, (h.model, h.rt_cam_board))
             dt = time.perf_counter() - t0
             rpx, _ = _residuals(fit)
             m, n = rpx.size, int(fit.free.sum()) + 6 * data.n_views
@@ -208,13 +200,13 @@ def main():
                                            flags=cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_K3))
     t_cv_own = med(lambda: cv2.calibrateCamera(obj, img, data.image_size, None, None))
     h = calibrate_heikkila1997(data)
-    t_p1 = med(lambda: fit_polyangle(data, 1, (h.model, h.poses)))
-    t_p3 = med(lambda: fit_polyangle(data, 3, (h.model, h.poses)))
+    t_p1 = med(lambda: fit_polyangle(data, 1, (h.model, h.rt_cam_board)))
+    t_p3 = med(lambda: fit_polyangle(data, 3, (h.model, h.rt_cam_board)))
     try:
         from camchar.calib.mrcal_fit import fit_mrcal
 
         data.meta["board"] = BOARD
-        t_m = med(lambda: fit_mrcal(data, "opencv8", (h.model, h.poses), uncertainty_step_px=10**6), 3)
+        t_m = med(lambda: fit_mrcal(data, "opencv8", (h.model, h.rt_cam_board), uncertainty_step_px=10**6), 3)
         mr = f"{t_m * 1e3:.0f} ms (mrcal.optimize LENSMODEL_OPENCV8)"
     except Exception as e:  # noqa: BLE001
         mr = f"unavailable ({e})"

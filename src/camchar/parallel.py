@@ -11,7 +11,8 @@ interpreter lock, in threads).
 The workers belong to the process that started them: on Linux they are killed when it dies
 (``prctl(PR_SET_PDEATHSIG, SIGKILL)``, see prctl(2)), even by ``SIGKILL``; they ignore
 ``SIGINT`` (a Ctrl-C reaches the terminal's whole process group), so the parent alone
-handles an interrupt, and stops them.
+handles an interrupt, and stops them. ``SIGTERM`` ends a worker at once, whatever handler
+the parent had when it forked (the executor terminates the workers of a broken pool so).
 
 Examples
 --------
@@ -71,10 +72,15 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+#: Held back while forking: a worker must not run the parent's handlers before :func:`_init`.
+_PARENT_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
 def _init(parent: int, nice: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by the parent while forking
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _PARENT_SIGNALS)  # blocked by the parent while forking
     _die_with_parent(parent)
     cv2.setNumThreads(1)
     if nice:
@@ -86,12 +92,13 @@ def _init(parent: int, nice: int) -> None:
 
 @contextlib.contextmanager
 def _sigint_blocked() -> Iterator[None]:
-    """SIGINT held back in the block (a worker forked meanwhile starts with it blocked, so it
-    ignores a Ctrl-C from its first instruction); one that came meanwhile is delivered after."""
+    """SIGINT and SIGTERM held back in the block (a worker forked meanwhile starts with them
+    blocked, so it ignores a Ctrl-C from its first instruction and never runs the parent's
+    SIGTERM handler); one that came meanwhile is delivered after."""
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _PARENT_SIGNALS)
     try:
         yield
     finally:
@@ -109,7 +116,7 @@ def _stop(pool: ProcessPoolExecutor, kill: bool) -> None:
 
 def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
     """A :class:`~concurrent.futures.ProcessPoolExecutor` of forked workers (one OpenCV thread
-    each, ignoring SIGINT, killed with this process), started, or ``None`` when
+    each, ignoring SIGINT, ended by SIGTERM, killed with this process), started, or ``None`` when
     :func:`can_fork` says no. Call inside :func:`one_opencv_thread`. A worker that dies (a
     crash in a native library) breaks the pool: its ``map`` raises
     :class:`~concurrent.futures.process.BrokenProcessPool` instead of waiting forever.

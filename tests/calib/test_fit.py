@@ -60,11 +60,11 @@ def test_joint_solver_on_angle_residuals_of_a_lens_outside_the_family():
     lens = RadialLens((800, 600), "equisolid", 260.0, 261.0, 404.0, 297.0)
     data, poses = make_data(lens, 10, 0.2, seed=4)
     heik = calibrate_heikkila1997(data)
-    a = fit_polyangle(data, 3, start=(heik.model, heik.poses))
+    a = fit_polyangle(data, 3, start=(heik.model, heik.rt_cam_board))
     sa = a.extra["solver"]
     assert sa["method"] == "joint" and sa["status"] == 1
     seed_model = a.model.with_params(a.model.params * 1.01)
-    b, pb, ib = fit_bundle(seed_model, a.poses, data, "angle", a.free, method="schur")
+    b, pb, ib = fit_bundle(seed_model, a.rt_cam_board, data, "angle", a.free, method="schur")
     assert sa["cost"] == pytest.approx(ib["cost"], rel=1e-6)
 
 
@@ -105,7 +105,7 @@ def test_a_fit_that_runs_out_of_steps_says_so(monkeypatch):
 def test_heikkila_recovers_truth_within_its_uncertainty():
     data, _ = make_data(HEIK_CAM, 20, 0.2, seed=1)
     fit = calibrate_heikkila1997(data)
-    cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+    cov, s2, _ = covariance(fit.model, fit.rt_cam_board, fit.data, "pixel", fit.free)
     sd = np.sqrt(np.diag(cov))[:8]
     _within(fit.model.params[:8], HEIK_CAM.params[:8], sd)
     assert np.sqrt(s2) == pytest.approx(0.2, rel=0.1)  # residual at the noise floor
@@ -181,7 +181,7 @@ def test_poly3_recovers_angles_and_beats_poly1_tenfold_on_wide_lens():
     h = calibrate_heikkila1997(data)
     rms = {}
     for order in (1, 3):
-        fit = fit_polyangle(data, order, (h.model, h.poses))
+        fit = fit_polyangle(data, order, (h.model, h.rt_cam_board))
         grid = cam.pixel_grid(16)
         # angle between true and fitted rays over the image, after the best rotation
         from camchar.calib.diagnostics import projection_diff
@@ -201,8 +201,8 @@ def test_poly3_recovers_angles_and_beats_poly1_tenfold_on_wide_lens():
 def test_opencv_fits_recover_truth(method, truth):
     data, poses = make_data(truth, 25, 0.2, seed=7, dist=(0.18, 0.35), spread=(0.15, 0.12))
     h = calibrate_heikkila1997(data)
-    fit = fit_opencv(data, method, (h.model, h.poses))
-    cov, s2, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+    fit = fit_opencv(data, method, (h.model, h.rt_cam_board))
+    cov, s2, _ = covariance(fit.model, fit.rt_cam_board, fit.data, "pixel", fit.free)
     sd = np.sqrt(np.diag(cov))
     _within(fit.model.params[:4], truth.params[:4], sd[:4], k=5.0)
     assert np.sqrt(s2) == pytest.approx(0.2, rel=0.15)
@@ -219,7 +219,7 @@ def test_uncertainty_is_honest_monte_carlo():
     for trial in range(12):
         data, _ = make_data(HEIK_CAM, 10, 0.3, seed=100 + trial)
         fit = calibrate_heikkila1997(data)
-        cov, _, _ = covariance(fit.model, fit.poses, fit.data, "pixel", fit.free)
+        cov, _, _ = covariance(fit.model, fit.rt_cam_board, fit.data, "pixel", fit.free)
         z.append((fit.model.params[:4] - HEIK_CAM.params[:4]) / np.sqrt(np.diag(cov))[:4])
     z = np.array(z)
     rms_z = np.sqrt(np.mean(z**2))
@@ -298,7 +298,7 @@ def test_warm_cross_validation_matches_cold_refits():
     res = calibrate(data, ["heikkila", "poly3"], cross_validate=False)
     for name in ("heikkila", "poly3"):
         fr = res.fits[name]
-        f = Fitted(fr.model, fr.poses, fr.data, fr.kind, fr.free)
+        f = Fitted(fr.model, fr.rt_cam_board, fr.data, fr.kind, fr.free)
         warm, n = _cross_validate(name, f, {})
         assert n == 5
         # cold: the registry fit of each training subset from the Heikkilä start
@@ -308,9 +308,9 @@ def test_warm_cross_validation_matches_cold_refits():
             train = np.setdiff1d(np.arange(V), test)
             dtr = f.data.subset_views(train)
             h = res.fits["heikkila"]
-            ft = _fitter(name)(dtr, (h.model, h.poses[train]), {})
+            ft = _fitter(name)(dtr, (h.model, h.rt_cam_board[train]), {})
             dte = f.data.subset_views(test)
-            held = Fitted(ft.model, fit_poses(ft.model, f.poses[test], dte, ft.kind), dte, ft.kind, ft.free)
+            held = Fitted(ft.model, fit_poses(ft.model, f.rt_cam_board[test], dte, ft.kind), dte, ft.kind, ft.free)
             errs.append(np.sum(_residuals(held)[0] ** 2, axis=1))
         cold = float(np.sqrt(np.mean(np.concatenate(errs))))
         assert abs(warm - cold) < 1e-3 * cold, (name, warm, cold)
@@ -335,10 +335,10 @@ def test_refit_subsets_one_step_and_fallback():
     sd = np.sqrt(np.diag(fr.cov))[fr.free]
     for start, want in ((fr.model, "one-step"), (fr.model.with_params(fr.model.params * [1.03, 1.03, 1, 1, 0.5, 0.5,
                                                                                        1, 1, 1]), "refit")):
-        out = refit_subsets(start, fr.poses, fr.data, "pixel", fr.free, sub)
+        out = refit_subsets(start, fr.rt_cam_board, fr.data, "pixel", fr.free, sub)
         for (m, how), s in zip(out, sub):
             assert how == want
-            ref, _, _ = fit_bundle(fr.model, fr.poses[s], fr.data.subset_views(s), "pixel", fr.free)
+            ref, _, _ = fit_bundle(fr.model, fr.rt_cam_board[s], fr.data.subset_views(s), "pixel", fr.free)
             # within a fifth of a standard deviation of the subset's optimum (one step is not
             # iterated to convergence; a refit is)
             assert np.all(np.abs(m.params - ref.params)[fr.free] < (0.2 if how == "one-step" else 1e-3) * sd)
@@ -368,10 +368,10 @@ def test_fisheye_fit_is_cv2_fisheye_calibrates_optimum_and_recovers_truth():
     lens = OpenCVFisheye((1000, 750), fx=420.0, fy=421.0, cx=503.0, cy=371.0, k1=0.03, k2=-0.01, k3=0.002)
     data, _ = make_data(lens, 14, 0.2, seed=6)
     heik = calibrate_heikkila1997(data)
-    ours = fit_fisheye(data, (heik.model, heik.poses))
-    theirs = fit_opencv(data, "fisheye", (heik.model, heik.poses))
+    ours = fit_fisheye(data, (heik.model, heik.rt_cam_board))
+    theirs = fit_opencv(data, "fisheye", (heik.model, heik.rt_cam_board))
     assert ours.extra["solver"]["status"] == 1
     np.testing.assert_allclose(ours.model.params[:4], theirs.model.params[:4], rtol=1e-6)
     np.testing.assert_allclose(ours.model.params[4:], theirs.model.params[4:], atol=1e-5)
-    cov, _, _ = covariance(ours.model, ours.poses, data, "pixel", ours.free)
+    cov, _, _ = covariance(ours.model, ours.rt_cam_board, data, "pixel", ours.free)
     _within(ours.model.params, lens.params, np.sqrt(np.diag(cov)))

@@ -106,7 +106,7 @@ def test_a_follow_up_order_starts_from_the_order_below(fish_data, monkeypatch):
     seed_model, _ = prep.seeds["poly5"]
     assert seed_model is got["poly3"][0].model
     seeded, lower = got["poly5"][0].extra["solver"], got["poly3"][0].extra["solver"]
-    plain = C._fitter("poly5")(prep.heik.data, (prep.scr.model, prep.scr.poses), prep.opts).extra["solver"]
+    plain = C._fitter("poly5")(prep.heik.data, (prep.scr.model, prep.scr.rt_cam_board), prep.opts).extra["solver"]
     assert seeded["status"] == 1
     assert seeded["cost"] < lower["cost"]
     assert seeded["cost"] <= plain["cost"] * (1 + 1e-6)

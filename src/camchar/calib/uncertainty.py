@@ -87,7 +87,7 @@ def _mrcal_inputs(fit):
     idx = np.column_stack([np.arange(V), np.zeros(V), -np.ones(V)]).astype(np.int32)
     return dict(
         intrinsics=np.asarray(fit.model.params, float)[None, :].copy(), rt_cam_ref=np.zeros((0, 6)),
-        rt_ref_frame=np.asarray(fit.poses, float).copy(), points=None,
+        rt_ref_frame=np.asarray(fit.rt_cam_board, float).copy(), points=None,
         observations_board=_board_observations(data, board), indices_frame_camintrinsics_camextrinsics=idx,
         observations_point=None, indices_point_camintrinsics_camextrinsics=None,
         lensmodel=fit.model.lensmodel, imagersizes=np.array([data.image_size], dtype=np.int32),
@@ -126,7 +126,7 @@ class _State:
     def __init__(self, fit):
         free = np.asarray(fit.free, bool)
         self.V = V = fit.data.n_views
-        r, d_par, d_pose = _residual_blocks(fit.model, np.asarray(fit.poses, float), fit.data, fit.kind)
+        r, d_par, d_pose = _residual_blocks(fit.model, np.asarray(fit.rt_cam_board, float), fit.data, fit.kind)
         d_c = d_par[:, :, free]
         self.nf = nf = d_c.shape[2]
         self.n = n = nf + 6 * V
@@ -260,7 +260,7 @@ def working_distance(fit) -> float:
     0.5
     """
     data = fit.data
-    pc = transform_points(np.asarray(fit.poses, float), data.view, data.object_points)
+    pc = transform_points(np.asarray(fit.rt_cam_board, float), data.view, data.object_points)
     cnt = np.bincount(data.view, minlength=data.n_views)
     cen = np.stack([np.bincount(data.view, pc[:, k], minlength=data.n_views) for k in range(3)], axis=1)
     seen = cnt > 0
@@ -270,7 +270,7 @@ def working_distance(fit) -> float:
 def _dq_db(fit, pixels: np.ndarray, distance_m: float):
     """``(N, 2, n)`` sensitivities of the mean-frames reprojection and the valid-pixel mask."""
     model = fit.model
-    poses = np.asarray(fit.poses, float)
+    poses = np.asarray(fit.rt_cam_board, float)
     V = poses.shape[0]
     free = np.asarray(fit.free, bool)
     n_state = int(free.sum()) + 6 * V
@@ -414,9 +414,7 @@ def uncertainty_map(fit, grid: tuple[int, int] = (32, 24), distance_m: float | N
     nx, ny = (int(g) for g in grid)
     if nx < 2 or ny < 2:
         raise InputError(f"the uncertainty grid needs at least 2 x 2 points, got {grid}")
-    w, h = fit.model.image_size
-    cols, rows = np.linspace(0, w - 1, nx), np.linspace(0, h - 1, ny)
-    pixels = np.stack(np.meshgrid(cols, rows), axis=-1)
+    cols, rows, pixels = _grid(fit.model.image_size, grid)
     d = _distance(fit, distance_m)
     sd = projection_uncertainty(fit, pixels, d)
     return {"cols": cols, "rows": rows, "pixels": pixels, "stdev_px": sd, "distance_m": d,
@@ -424,6 +422,28 @@ def uncertainty_map(fit, grid: tuple[int, int] = (32, 24), distance_m: float | N
 
 
 _CORNERS = ("top_left", "top_right", "bottom_left", "bottom_right")
+
+
+def _grid(image_size, grid):
+    """``(nx, ny)`` pixels edge to edge (pixel 0 to ``w - 1``): cols ``(nx,)``, rows ``(ny,)``,
+    pixels ``(ny, nx, 2)``."""
+    nx, ny = (int(g) for g in grid)
+    w, h = image_size
+    cols, rows = np.linspace(0, w - 1, nx), np.linspace(0, h - 1, ny)
+    return cols, rows, np.stack(np.meshgrid(cols, rows), axis=-1)
+
+
+def _centre_and_corners(image_size) -> np.ndarray:
+    """``(5, 2)`` pixels: the image centre, then the corner pixels in :data:`_CORNERS` order."""
+    w, h = image_size
+    return np.array([[(w - 1) / 2, (h - 1) / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]], float)
+
+
+def _summary(d: float, distance_m: float | None, near: np.ndarray, far: np.ndarray) -> dict:
+    """The :func:`uncertainty_summary` record from the centre and corner figures."""
+    return {"what": WHAT, "method": METHOD, "distance_m": float(d),
+            "distance_source": "median board distance" if distance_m is None else "given",
+            "at_distance": _at(near), "at_infinity": _at(far)}
 
 
 def _f(x):
@@ -467,15 +487,12 @@ def uncertainty_summary(fit, distance_m: float | None = None) -> dict:
     --------
     See the module docstring.
     """
-    w, h = fit.model.image_size
-    pix = np.array([[(w - 1) / 2, (h - 1) / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]], float)
+    pix = _centre_and_corners(fit.model.image_size)
     d = _distance(fit, distance_m)
     st = _State(fit)
     near = _worst_direction(_covariances(fit, pix, d, st))
     far = _worst_direction(_covariances(fit, pix, np.inf, st))
-    return {"what": WHAT, "method": METHOD, "distance_m": float(d),
-            "distance_source": "median board distance" if distance_m is None else "given",
-            "at_distance": _at(near), "at_infinity": _at(far)}
+    return _summary(d, distance_m, near, far)
 
 
 def uncertainty_record(fit, grid: tuple[int, int] = (16, 12), distance_m: float | None = None) -> dict:
@@ -502,20 +519,15 @@ def uncertainty_record(fit, grid: tuple[int, int] = (16, 12), distance_m: float 
     >>> len(r["grid_px"]), r["summary"]["at_distance"]["centre_px"] <= r["max_px"]
     (20, True)
     """
-    nx, ny = (int(g) for g in grid)
-    w, h = fit.model.image_size
-    cols, rows = np.linspace(0, w - 1, nx), np.linspace(0, h - 1, ny)
-    grid_px = np.stack(np.meshgrid(cols, rows), axis=-1).reshape(-1, 2)
-    pix = np.array([[(w - 1) / 2, (h - 1) / 2], [0, 0], [w - 1, 0], [0, h - 1], [w - 1, h - 1]], float)
+    grid_px = _grid(fit.model.image_size, grid)[2].reshape(-1, 2)
+    pix = _centre_and_corners(fit.model.image_size)
     d = _distance(fit, distance_m)
     st = _State(fit)
     sd = _worst_direction(_covariances(fit, np.concatenate([grid_px, pix]), d, st))
     far = _worst_direction(_covariances(fit, pix, np.inf, st))
     grid_sd, near = sd[:-5], sd[-5:]
     fin = grid_sd[np.isfinite(grid_sd)]
-    summary = {"what": WHAT, "method": METHOD, "distance_m": float(d),
-               "distance_source": "median board distance" if distance_m is None else "given",
-               "at_distance": _at(near), "at_infinity": _at(far)}
+    summary = _summary(d, distance_m, near, far)
     return {"what": WHAT, "method": METHOD, "distance_m": float(d), "grid_px": grid_px.tolist(),
             "stdev_px": [_f(v) for v in grid_sd], "median_px": _f(np.median(fin)) if fin.size else None,
             "max_px": _f(fin.max()) if fin.size else None, "summary": summary}
