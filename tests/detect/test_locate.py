@@ -5,7 +5,7 @@ import numpy as np
 
 from camchar.calib import PinholeBrown
 from camchar.detect.chessboard import detect_chessboard
-from camchar.detect.locate import chessboard_regions, saddle_points
+from camchar.detect.locate import Region, chessboard_regions, saddle_points
 from camchar.synth.poses import sample_poses
 from camchar.synth.render import Renderer, RenderSettings
 from camchar.targets import Board
@@ -99,8 +99,8 @@ def test_more_regions_than_searched_keep_the_full_frame_open(monkeypatch):
     img = _views(1, seed=7)[0]
     px = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m).pixels
     for n, found in ((cb.MAX_REGIONS, False), (cb.MAX_REGIONS + 1, True)):
-        boxes = _decoys(img, px, n)
-        monkeypatch.setattr(cb, "chessboard_regions", lambda *a, **k: list(boxes))
+        boxes = [Region(b, 20.0, False) for b in _decoys(img, px, n)]
+        monkeypatch.setattr(cb, "board_regions", lambda *a, **k: list(boxes))
         det = detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
         assert (det.status == "found") == found, (n, det.status)
         if found:

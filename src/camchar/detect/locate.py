@@ -38,10 +38,14 @@ Examples
 
 from __future__ import annotations
 
+import itertools
+from typing import NamedTuple
+
 import cv2
 import numpy as np
+from scipy.spatial import cKDTree
 
-__all__ = ["chessboard_regions", "locate_chessboard", "saddle_points"]
+__all__ = ["Region", "board_regions", "chessboard_regions", "locate_chessboard", "saddle_points"]
 
 
 def saddle_points(gray: np.ndarray, max_points: int, sigma_px: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -64,10 +68,17 @@ def saddle_points(gray: np.ndarray, max_points: int, sigma_px: float = 1.0) -> t
     h = cv2.GaussianBlur(cv2.pyrDown(gray).astype(np.float32), (0, 0), sigma_px)
     ixx = cv2.Sobel(h, cv2.CV_32F, 2, 0, ksize=3)
     iyy = cv2.Sobel(h, cv2.CV_32F, 0, 2, ksize=3)
-    ixy = cv2.Sobel(h, cv2.CV_32F, 1, 1, ksize=3)
-    r = ixy * ixy - ixx * iyy
-    peak = (r == cv2.dilate(r, np.ones((5, 5), np.uint8))) & (r > 0)
-    ys, xs = np.nonzero(peak)
+    r = cv2.Sobel(h, cv2.CV_32F, 1, 1, ksize=3)
+    # r = Ixy^2 - Ixx Iyy, in place (images the size of the frame: no temporaries)
+    np.multiply(r, r, out=r)
+    np.multiply(ixx, iyy, out=ixx)
+    np.subtract(r, ixx, out=r)
+    peak = cv2.bitwise_and(cv2.compare(r, cv2.dilate(r, np.ones((5, 5), np.uint8)), cv2.CMP_EQ),
+                           cv2.compare(r, 0.0, cv2.CMP_GT))
+    nz = cv2.findNonZero(peak)  # row-major, as np.nonzero
+    if nz is None:
+        return np.zeros((0, 2)), np.zeros(0, np.float32)
+    xs, ys = nz.reshape(-1, 2).T
     v = r[ys, xs]
     keep = np.argsort(v)[::-1][:max_points]
     return np.stack([2.0 * xs[keep] + 0.5, 2.0 * ys[keep] + 0.5], axis=1), v[keep]
@@ -82,13 +93,17 @@ def _overlap(a, b) -> float:
 
 def _components(adj: np.ndarray) -> np.ndarray:
     """Connected components of a symmetric boolean adjacency matrix, labelled 0, 1, ... in the
-    order of each component's lowest index.
+    order of each component's lowest index (see :func:`_components_of_edges`)."""
+    return _components_of_edges(len(adj), *np.nonzero(adj))
+
+
+def _components_of_edges(n: int, ei: np.ndarray, ej: np.ndarray) -> np.ndarray:
+    """Connected components of ``n`` nodes joined by the edges ``ei[k] - ej[k]`` (both
+    directions listed), labelled 0, 1, ... in the order of each component's lowest index.
 
     Tree hooking with pointer jumping (Shiloach and Vishkin 1982, J. Algorithms 3, 57-67):
     each edge between two trees hooks the higher root under the lower, then every node jumps
     to its root; a handful of vectorised rounds instead of a search from every node."""
-    n = len(adj)
-    ei, ej = np.nonzero(adj)
     parent = np.arange(n)
     while True:
         li, lj = parent[ei], parent[ej]
@@ -104,10 +119,36 @@ def _components(adj: np.ndarray) -> np.ndarray:
     return np.unique(parent, return_inverse=True)[1].reshape(-1)
 
 
-def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8,
-                       max_area_fraction: float = 0.7, max_regions: int = 3,
-                       include_large: bool = False) -> list[tuple[int, int, int, int]]:
-    """Bounding boxes ``(x0, y0, x1, y1)`` (pixels, ``x1``/``y1`` exclusive) likely to hold the board.
+def _linked_groups(pts: np.ndarray) -> np.ndarray:
+    """Component labels of the points linked to neighbours no farther than 1.8 times the
+    fourth-nearest-neighbour distance of both (a k-d tree's neighbour queries: the links
+    without a distance matrix over all pairs)."""
+    tree = cKDTree(pts)
+    k = min(4, len(pts) - 1)
+    reach = 1.8 * tree.query(pts, k=[k + 1])[0][:, 0]  # the point itself is the first
+    near = tree.query_ball_point(pts, reach, return_sorted=False)
+    counts = np.fromiter(map(len, near), int, len(pts))
+    ei = np.repeat(np.arange(len(pts)), counts)
+    ej = np.fromiter(itertools.chain.from_iterable(near), int, int(counts.sum()))
+    d = np.linalg.norm(pts[ei] - pts[ej], axis=1)
+    keep = (ei != ej) & (d < np.minimum(reach[ei], reach[ej]))
+    return _components_of_edges(len(pts), ei[keep], ej[keep])
+
+
+class Region(NamedTuple):
+    """A linked group of saddle points: its box ``(x0, y0, x1, y1)`` (pixels, ``x1``/``y1``
+    exclusive), the median distance from each point to its nearest linked neighbour
+    (``spacing_px``, about the board's smaller square side in the image) and whether the box is
+    larger than the cropping limit (``large``)."""
+
+    box: tuple[int, int, int, int]
+    spacing_px: float
+    large: bool
+
+
+def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8,
+                  max_area_fraction: float = 0.7, max_regions: int = 3) -> list[Region]:
+    """Groups of linked saddle points likely to be the board, with their boxes and spacings.
 
     Parameters
     ----------
@@ -119,26 +160,34 @@ def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float 
         group already reaches the board's outer squares (their corners on the white border
         respond too), so less than a spacing suffices.
     max_area_fraction : float
-        A box larger than this fraction of the image is not worth cropping and is left out.
+        A box larger than this fraction of the image is marked ``large`` (not worth cropping).
     max_regions : int
-        At most this many boxes (of each kind).
-    include_large : bool
-        Append the boxes too large to crop after the others (a sign of a board filling the
-        frame: the caller searches the whole image).
+        At most this many regions of each kind (croppable, large).
 
     Returns
     -------
-    boxes : list of tuple of int
-        The low threshold's groups first, then the high threshold's new ones (a board that
-        stands alone only there), each best first (the group whose size is nearest
-        ``n_corners``); cut to ``max_regions``; empty when no group of linked saddle points
-        looks like the board.
+    regions : list of Region
+        The croppable regions first, then the large ones; within each, the low threshold's
+        groups first, then the high threshold's new ones (a board that stands alone only
+        there), each best first (the group whose size is nearest ``n_corners``); empty when
+        no group of linked saddle points looks like the board.
+
+    Examples
+    --------
+    >>> img = np.full((480, 640), 200, np.uint8)
+    >>> for r in range(7):
+    ...     for c in range(10):
+    ...         if (r + c) % 2 == 0:
+    ...             img[100 + 30 * r:130 + 30 * r, 150 + 30 * c:180 + 30 * c] = 40
+    >>> (reg,) = board_regions(cv2.GaussianBlur(img, (0, 0), 1.0), 9 * 6)
+    >>> round(reg.spacing_px), reg.large
+    (30, False)
     """
     pts0, val0 = saddle_points(gray, 3 * n_corners)
     if len(pts0) < n_corners // 2:
         return []
     H, W = gray.shape[:2]
-    boxes, large = [], []
+    small, large = [], []
     # Weak maxima (texture, clutter) below a fraction of the typical strong response go; a
     # board in a busy scene links to clutter at the low threshold and stands alone at the high.
     typical = np.median(val0[: max(n_corners // 2, 1)])
@@ -146,25 +195,33 @@ def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float 
         pts = pts0[val0 > frac * typical]
         if len(pts) < n_corners // 2:
             break
-        diff = pts[:, None, :] - pts[None, :, :]
-        d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-        np.fill_diagonal(d, np.inf)
-        k = min(4, len(pts) - 1)
-        reach = 1.8 * np.partition(d, k - 1, axis=1)[:, k - 1]
-        lab = _components(d < np.minimum(reach[:, None], reach[None, :]))
+        lab = _linked_groups(pts)
         counts = np.bincount(lab)
         ok = np.flatnonzero((counts >= 0.6 * n_corners) & (counts <= 2.5 * n_corners))
         for g in ok[np.argsort(np.abs(counts[ok] - n_corners), kind="stable")]:
             sel = lab == g
-            spacing = float(np.median(np.min(d[np.ix_(sel, sel)], axis=1)))
+            spacing = float(np.median(cKDTree(pts[sel]).query(pts[sel], k=[2])[0][:, 0]))  # nearest in the group
             m = margin_spacings * spacing + 6.0
             x0, y0 = np.floor(pts[sel].min(axis=0) - m).astype(int)
             x1, y1 = np.ceil(pts[sel].max(axis=0) + m).astype(int)
             box = (int(max(x0, 0)), int(max(y0, 0)), int(min(x1, W)), int(min(y1, H)))
-            kind = boxes if (box[2] - box[0]) * (box[3] - box[1]) <= max_area_fraction * W * H else large
-            if not any(_overlap(box, b) > 0.7 for b in kind):  # the same group again, at the other threshold
-                kind.append(box)
-    return boxes[:max_regions] + (large[:max_regions] if include_large else [])
+            is_large = (box[2] - box[0]) * (box[3] - box[1]) > max_area_fraction * W * H
+            kind = large if is_large else small
+            if not any(_overlap(box, r.box) > 0.7 for r in kind):  # the same group again, at the other threshold
+                kind.append(Region(box, spacing, is_large))
+    return small[:max_regions] + large[:max_regions]
+
+
+def chessboard_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8,
+                       max_area_fraction: float = 0.7, max_regions: int = 3,
+                       include_large: bool = False) -> list[tuple[int, int, int, int]]:
+    """Bounding boxes ``(x0, y0, x1, y1)`` of :func:`board_regions` (pixels, ``x1``/``y1`` exclusive).
+
+    ``include_large``: append the boxes too large to crop after the others (a sign of a board
+    filling the frame: the caller searches the whole image); otherwise they are left out.
+    """
+    regions = board_regions(gray, n_corners, margin_spacings, max_area_fraction, max_regions)
+    return [r.box for r in regions if include_large or not r.large]
 
 
 def locate_chessboard(gray: np.ndarray, n_corners: int, **kwargs) -> tuple[int, int, int, int] | None:

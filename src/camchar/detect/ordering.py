@@ -42,6 +42,8 @@ True
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from camchar.targets import Board
@@ -70,8 +72,14 @@ def symmetry_permutations(board: Board) -> list[np.ndarray]:
     Returns
     -------
     perms : list of (N,) int ndarrays
-        Always starts with the identity.
+        Always starts with the identity (read-only arrays, shared between calls).
     """
+    return list(_permutations(board.pattern, int(board.cols), int(board.rows)))
+
+
+@lru_cache(maxsize=32)
+def _permutations(pattern: str, cols: int, rows: int) -> tuple[np.ndarray, ...]:
+    board = Board(pattern, cols, rows, 1.0)
     idx = np.arange(board.n_points).reshape(board.rows, board.cols)
     cands = [idx, idx[::-1, ::-1], idx[:, ::-1], idx[::-1, :]]
     if board.rows == board.cols:
@@ -82,15 +90,23 @@ def symmetry_permutations(board: Board) -> list[np.ndarray]:
     for c in cands:
         p = c.ravel()
         if _is_isometry(obj, obj[p]) and not any(np.array_equal(p, q) for q in out):
+            p.setflags(write=False)
             out.append(p)
-    return out
+    return tuple(out)
+
+
+@lru_cache(maxsize=32)
+def _affine_solver(pattern: str, cols: int, rows: int, spacing_m: float) -> np.ndarray:
+    """``(3, N)`` pseudo-inverse of the design matrix ``[x, y, 1]`` of the board's features."""
+    obj = Board(pattern, cols, rows, spacing_m).object_points()[:, :2]
+    pinv = np.linalg.pinv(np.column_stack([obj, np.ones(len(obj))]))
+    pinv.setflags(write=False)
+    return pinv
 
 
 def affine_axes(board: Board, pixels: np.ndarray) -> np.ndarray:
     """``(2, 2)`` linear part of the least-squares affine map board (x, y) -> pixels."""
-    obj = board.object_points()[:, :2]
-    X = np.column_stack([obj, np.ones(len(obj))])
-    coef, *_ = np.linalg.lstsq(X, pixels, rcond=None)
+    coef = _affine_solver(board.pattern, int(board.cols), int(board.rows), float(board.spacing_m)) @ pixels
     return coef[:2].T  # columns: image direction of board +x, of board +y
 
 

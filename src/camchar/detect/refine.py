@@ -91,39 +91,42 @@ def _bspline_weights(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return w, dw
 
 
+def _tap_matrices(w: np.ndarray, r: int) -> np.ndarray:
+    """``(N, S, n)`` banded matrices with the 4-tap weights ``w`` ``(N, 4)``: column ``b`` holds
+    tap ``i`` in row ``b + i`` (``S = 2r + 4`` samples, ``n = 2r + 1`` outputs)."""
+    n, s = 2 * r + 1, 2 * r + 4
+    shift = np.zeros((4, s, n), w.dtype)
+    for i in range(4):
+        shift[i, np.arange(n) + i, np.arange(n)] = 1.0
+    return (w @ shift.reshape(4, -1)).reshape(len(w), s, n)
+
+
 def _symmetric_grid(coef: np.ndarray, c: np.ndarray, r: int):
     """The spline with coefficients ``coef`` at ``c + d`` for every integer offset ``d`` in ``[-r, r]^2``,
     with its derivatives with respect to ``c``: three ``(N, 2r+1, 2r+1)`` arrays.
 
     All points ``c + d`` (and ``c - d``) share the fractional part of ``c``, so one set of
-    separable 4-tap weights per corner serves the whole window: a gather and two batched
-    matrix products (the taps as banded ``(S, 2r+1)`` matrices, with their derivatives)
+    separable 4-tap weights per corner serves the whole window: a gather and batched matrix
+    products with the taps as banded ``(S, 2r+1)`` matrices (and their derivatives)
     instead of a general interpolation per sample."""
     ic = np.floor(c).astype(int)
     f = c - ic
     k = np.arange(-r - 1, r + 3)
     rows = np.clip(ic[:, 1, None] + k, 0, coef.shape[0] - 1)
     cols = np.clip(ic[:, 0, None] + k, 0, coef.shape[1] - 1)
-    patch = coef[rows[:, :, None], cols[:, None, :]].astype(np.float64)  # (N, S, S), nearest-edge outside
-    n = 2 * r + 1
-    m = len(c)
-    band = np.arange(n)
-    # taps along x: columns [w | dw] of a (N, S, 2n) banded matrix; along y: its transpose
-    wx, dwx = _bspline_weights(f[:, 0])
-    wy, dwy = _bspline_weights(f[:, 1])
-    tx = np.zeros((m, len(k), 2 * n))
-    ty = np.zeros((m, 2 * n, len(k)))
-    for i in range(4):
-        tx[:, band + i, band] = wx[:, i, None]
-        tx[:, band + i, band + n] = dwx[:, i, None]
-        ty[:, band, band + i] = wy[:, i, None]
-        ty[:, band + n, band + i] = dwy[:, i, None]
-    out = ty @ (patch @ tx)  # (N, 2n, 2n): [[g, dg/dx], [dg/dy, -]]
-    return out[:, :n, :n], out[:, :n, n:], out[:, n:, :n]
+    patch = coef[rows[:, :, None], cols[:, None, :]]  # (N, S, S), nearest-edge outside
+    n, m = 2 * r + 1, len(c)
+    w, dw = _bspline_weights(f)  # (N, 2, 4): x then y
+    t = _tap_matrices(np.concatenate([w[:, 0], dw[:, 0], w[:, 1], dw[:, 1]]).astype(coef.dtype), r)
+    tx = np.concatenate([t[:m], t[m:2 * m]], axis=2)  # (N, S, 2n): [values | d/dx]
+    h = patch @ tx
+    out = t[2 * m:3 * m].transpose(0, 2, 1) @ h  # (N, n, 2n): [g | dg/dx]
+    gdy = t[3 * m:].transpose(0, 2, 1) @ h[:, :, :n]
+    return out[:, :, :n], out[:, :, n:], gdy
 
 
 def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: np.ndarray | float = 4.0,
-                             iters: int = 10) -> np.ndarray:
+                             iters: int = 10, tol_px: float = 1e-3) -> np.ndarray:
     """Refine X-corners by point symmetry (see module docstring).
 
     Parameters
@@ -135,6 +138,11 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
     radius_px : float or (N,) ndarray
         Radius of the symmetric window per corner (about a third of the square size).
     iters : int
+        Gauss-Newton iterations at most.
+    tol_px : float
+        A corner whose step falls below this (in both coordinates) is done: the steps shrink
+        about tenfold per iteration, so it is then within about a tenth of ``tol_px`` of the
+        optimum, far below the corner's error against truth.
 
     Returns
     -------
@@ -189,7 +197,7 @@ def refine_corners_symmetric(image: np.ndarray, corners: np.ndarray, radius_px: 
         step = np.clip(step, -0.5, 0.5)
         ok[active] &= good
         c[active] = ca - step
-        active = active[good & (np.abs(step).max(axis=1) >= 1e-4)]
+        active = active[good & (np.abs(step).max(axis=1) >= tol_px)]
         if not len(active):
             break
     c = c + origin
