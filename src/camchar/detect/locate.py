@@ -137,9 +137,10 @@ def _linked_groups(pts: np.ndarray) -> np.ndarray:
 
 class Region(NamedTuple):
     """A linked group of saddle points: its box ``(x0, y0, x1, y1)`` (pixels, ``x1``/``y1``
-    exclusive), the median distance from each point to its nearest linked neighbour
-    (``spacing_px``, about the board's smaller square side in the image) and whether the box is
-    larger than the cropping limit (``large``)."""
+    exclusive), the median distance from each point to its nearest neighbour in the group
+    (``spacing_px``, about the board's smaller square side in the image, rarely above it; from
+    the strong points alone when the group was linked at the low threshold) and whether the box
+    is larger than the cropping limit (``large``)."""
 
     box: tuple[int, int, int, int]
     spacing_px: float
@@ -192,7 +193,8 @@ def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8
     # board in a busy scene links to clutter at the low threshold and stands alone at the high.
     typical = np.median(val0[: max(n_corners // 2, 1)])
     for frac in (0.15, 0.4):
-        pts = pts0[val0 > frac * typical]
+        keep = val0 > frac * typical
+        pts, strong = pts0[keep], val0[keep] > 0.4 * typical
         if len(pts) < n_corners // 2:
             break
         lab = _linked_groups(pts)
@@ -201,6 +203,12 @@ def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8
         for g in ok[np.argsort(np.abs(counts[ok] - n_corners), kind="stable")]:
             sel = lab == g
             spacing = float(np.median(cKDTree(pts[sel]).query(pts[sel], k=[2])[0][:, 0]))  # nearest in the group
+            square = spacing
+            if frac < 0.4 and np.count_nonzero(sel & strong) >= n_corners // 2:
+                # the square size from the strong saddle points alone: weak ones between the
+                # corners (overlays, glare, printing flaws) shorten the nearest distances
+                ps = pts[sel & strong]
+                square = max(spacing, float(np.median(cKDTree(ps).query(ps, k=[2])[0][:, 0])))
             m = margin_spacings * spacing + 6.0
             x0, y0 = np.floor(pts[sel].min(axis=0) - m).astype(int)
             x1, y1 = np.ceil(pts[sel].max(axis=0) + m).astype(int)
@@ -208,7 +216,7 @@ def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8
             is_large = (box[2] - box[0]) * (box[3] - box[1]) > max_area_fraction * W * H
             kind = large if is_large else small
             if not any(_overlap(box, r.box) > 0.7 for r in kind):  # the same group again, at the other threshold
-                kind.append(Region(box, spacing, is_large))
+                kind.append(Region(box, square, is_large))
     return small[:max_regions] + large[:max_regions]
 
 
