@@ -5,9 +5,10 @@ region (:func:`camchar.detect.locate.board_regions`: saddle points linked into a
 which also gives the square size in pixels) and runs the detectors on the crop, cheapest
 first (:data:`_REGION_STEPS`): the classic ``cv2.findChessboardCorners`` on its histogram
 threshold alone, which finds a clean board at little cost and gives up quickly;
-``cv2.findChessboardCornersSB``; SB again at full resolution with ``CALIB_CB_NORMALIZE_IMAGE``; and the
-classic detector's adaptive-threshold search (normalised image), which finds small, steep
-boards in the crop that it misses in the full frame but is slow to give up. Where the lattice
+``cv2.findChessboardCornersSB``; both again at full resolution (SB with
+``CALIB_CB_NORMALIZE_IMAGE``); and the classic detector's adaptive-threshold search
+(normalised image), which finds small, steep boards in the crop that it misses in the full
+frame but is slow to give up. Where the lattice
 shows large squares, the first two run on the crop downscaled (area averaging) to
 :data:`CLASSIC_SQUARE_PX` and :data:`SB_SQUARE_PX` pixels per square; their corners are
 brought back to full resolution and there put right by ``cv2.cornerSubPix`` (a window of a
@@ -225,13 +226,15 @@ MIN_REDUCTION = 0.15
 #: The detectors tried on a board region, in order: ``(step, detector, flags, square_px)``, with
 #: ``square_px`` the pixels per square the region is downscaled to (``None``: full resolution).
 #: Cheapest first: the classic histogram pass, which finds a clean board at little cost and gives
-#: up quickly; SB downscaled; SB at full resolution with ``CALIB_CB_NORMALIZE_IMAGE`` (boards SB
-#: misses at the lower resolution or without normalising); the classic adaptive-threshold search,
-#: which finds small, steep boards in the crop that it misses in the full frame but is slow to
-#: give up.
+#: up quickly; SB downscaled; the classic histogram pass at full resolution (when it ran
+#: downscaled: a few boards need the full resolution, and it costs less than SB's pass there);
+#: SB at full resolution with ``CALIB_CB_NORMALIZE_IMAGE`` (boards SB misses at the lower
+#: resolution or without normalising); the classic adaptive-threshold search, which finds small,
+#: steep boards in the crop that it misses in the full frame but is slow to give up.
 _REGION_STEPS = (
     ("classic-histogram", "classic", 0, CLASSIC_SQUARE_PX),
     ("sb-downscaled", "sb", 0, SB_SQUARE_PX),  # without NORMALIZE_IMAGE: with it, 2 fewer views on the real sets
+    ("classic-histogram-full", "classic", 0, None),
     ("sb", "sb", cv2.CALIB_CB_NORMALIZE_IMAGE, None),  # ... but it finds some that the plain pass misses
     ("classic-adaptive", "classic", CLASSIC_FLAGS, None),
 )
