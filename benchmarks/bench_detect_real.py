@@ -6,9 +6,9 @@ For every real chessboard set in ``../shared/data/real`` (geometry from each set
 (``time.process_time``, one OpenCV thread: ``cv2.setNumThreads(1)``), images decoded before
 timing. Each image is timed in alternation (SB, camchar, SB, camchar ...) over
 ``CAMCHAR_BENCH_ROUNDS`` rounds (default 3) and its best round kept, so a busy shared machine
-moves both figures alike. Target: camchar's total per set at most 1.0x SB's, with at least as
-many views found. Also prints which of camchar's paths found each view (board region or full
-frame, classic or SB) and the CPU of the region search alone.
+moves both figures alike. Target: camchar's total per set at most 1.0x SB's (aim: 0.5x), with
+at least as many views found. Also prints which of camchar's paths found each view (board
+region, downscaled or not, or full frame; classic or SB) and the CPU of the region search alone.
 
     .venv/bin/python benchmarks/bench_detect_real.py [--profile SET]
 
@@ -164,7 +164,7 @@ def print_set(s: RealSet, r: dict) -> None:
           f"camchar {r['found_camchar']:2d} | CPU ms/image SB {1e3 * r['sb'].mean():6.1f} "
           f"(median {1e3 * np.median(r['sb']):5.1f}), camchar {1e3 * r['camchar'].mean():6.1f} "
           f"(median {1e3 * np.median(r['camchar']):5.1f}; region search {1e3 * r['locate'].mean():4.1f}) "
-          f"-> ratio {ratio:.2f} [target <= 1.0] {'OK' if ratio <= 1.0 else 'MISSED'}")
+          f"-> ratio {ratio:.2f} [target <= 1.0, aim <= 0.5] {'OK' if ratio <= 1.0 else 'MISSED'}")
     paths = {}
     for k in r["how"]:
         paths[k] = paths.get(k, 0) + 1
