@@ -226,13 +226,15 @@ MIN_REDUCTION = 0.15
 #: The detectors tried on a board region, in order: ``(step, detector, flags, square_px)``, with
 #: ``square_px`` the pixels per square the region is downscaled to (``None``: full resolution).
 #: Cheapest first: the classic histogram pass, which finds a clean board at little cost and gives
-#: up quickly; SB downscaled; the classic histogram pass at full resolution (when it ran
+#: up quickly (at full resolution too, at once, when that pass was strongly reduced:
+#: :data:`EARLY_FULL_SCALE`); SB downscaled; the classic histogram pass at full resolution (when it ran
 #: downscaled: a few boards need the full resolution, and it costs less than SB's pass there);
 #: SB at full resolution with ``CALIB_CB_NORMALIZE_IMAGE`` (boards SB misses at the lower
 #: resolution or without normalising); the classic adaptive-threshold search, which finds small,
 #: steep boards in the crop that it misses in the full frame but is slow to give up.
 _REGION_STEPS = (
     ("classic-histogram", "classic", 0, CLASSIC_SQUARE_PX),
+    ("classic-histogram-full-early", "classic", 0, None),  # only after a strong reduction (:data:`EARLY_FULL_SCALE`)
     ("sb-downscaled", "sb", 0, SB_SQUARE_PX),  # without NORMALIZE_IMAGE: with it, 2 fewer views on the real sets
     ("classic-histogram-full", "classic", 0, None),
     ("sb", "sb", cv2.CALIB_CB_NORMALIZE_IMAGE, None),  # ... but it finds some that the plain pass misses
@@ -244,16 +246,26 @@ _REGION_STEPS = (
 #: full-frame passes: the classic histogram pass, and SB only downscaled and only when the
 #: classic pass saw no irregular grid (strong distortion: the full frame's exhaustive SB pass
 #: finds those).
-_LARGE_REGION_STEPS = ("classic-histogram", "sb-downscaled")
+_LARGE_REGION_STEPS = ("classic-histogram", "classic-histogram-full-early", "sb-downscaled")
 #: ... and SB there only when downscaled at least this much (a failed SB pass on a region that
 #: size costs several times a found one, and the full frame's passes follow anyway).
 LARGE_SB_MAX_SCALE = 0.7
+#: The classic histogram pass runs at full resolution before SB when its downscaled pass was
+#: reduced below this (large squares: strongly distorted wide-angle views, whose grids it finds at
+#: full resolution and SB often does not, at a fraction of SB's cost).
+EARLY_FULL_SCALE = 0.7
+
+
+_NO_CROP = _Crop(np.zeros((0, 0), np.uint8), np.zeros(2), np.full(2, np.inf))
 
 
 def _search_region(gray, region, cols, rows, classic, downscale=True):
     """``(corners or None, how, irregular, wide, scale)`` of the region steps on one board region."""
     crops, ran, irregular, wide = {}, set(), False, None
     for step, detector, flags, square_px in _REGION_STEPS:
+        if step == "classic-histogram-full-early" and not (0.0 < crops.get(CLASSIC_SQUARE_PX, _NO_CROP).scale
+                                                           < EARLY_FULL_SCALE):
+            continue
         if detector == "classic" and not classic:
             continue
         if region.large and (step not in _LARGE_REGION_STEPS or irregular):
