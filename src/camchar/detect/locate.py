@@ -38,12 +38,10 @@ Examples
 
 from __future__ import annotations
 
-import itertools
 from typing import NamedTuple
 
 import cv2
 import numpy as np
-from scipy.spatial import cKDTree
 
 __all__ = ["Region", "board_regions", "chessboard_regions", "locate_chessboard", "saddle_points"]
 
@@ -119,20 +117,27 @@ def _components_of_edges(n: int, ei: np.ndarray, ej: np.ndarray) -> np.ndarray:
     return np.unique(parent, return_inverse=True)[1].reshape(-1)
 
 
+def _distances(pts: np.ndarray) -> np.ndarray:
+    """Distances between all pairs of points ``(N, N)``, infinite on the diagonal (the few
+    hundred saddle points of a search; a k-d tree would cost SciPy's import in every process)."""
+    f = np.asarray(pts, np.float32)
+    d = np.sqrt(np.maximum((f * f).sum(1)[:, None] + (f * f).sum(1)[None, :] - 2 * f @ f.T, 0))
+    np.fill_diagonal(d, np.inf)
+    return d
+
+
 def _linked_groups(pts: np.ndarray) -> np.ndarray:
     """Component labels of the points linked to neighbours no farther than 1.8 times the
-    fourth-nearest-neighbour distance of both (a k-d tree's neighbour queries: the links
-    without a distance matrix over all pairs)."""
-    tree = cKDTree(pts)
+    fourth-nearest-neighbour distance of both."""
+    d = _distances(pts)
     k = min(4, len(pts) - 1)
-    reach = 1.8 * tree.query(pts, k=[k + 1])[0][:, 0]  # the point itself is the first
-    near = tree.query_ball_point(pts, reach, return_sorted=False)
-    counts = np.fromiter(map(len, near), int, len(pts))
-    ei = np.repeat(np.arange(len(pts)), counts)
-    ej = np.fromiter(itertools.chain.from_iterable(near), int, int(counts.sum()))
-    d = np.linalg.norm(pts[ei] - pts[ej], axis=1)
-    keep = (ei != ej) & (d < np.minimum(reach[ei], reach[ej]))
-    return _components_of_edges(len(pts), ei[keep], ej[keep])
+    reach = 1.8 * np.partition(d, k - 1, axis=1)[:, k - 1]
+    return _components(d < np.minimum(reach[:, None], reach[None, :]))
+
+
+def _median_nearest_px(pts: np.ndarray) -> float:
+    """Median distance from each point to its nearest other point."""
+    return float(np.median(_distances(pts).min(axis=1)))
 
 
 class Region(NamedTuple):
@@ -202,13 +207,13 @@ def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8
         ok = np.flatnonzero((counts >= 0.6 * n_corners) & (counts <= 2.5 * n_corners))
         for g in ok[np.argsort(np.abs(counts[ok] - n_corners), kind="stable")]:
             sel = lab == g
-            spacing = float(np.median(cKDTree(pts[sel]).query(pts[sel], k=[2])[0][:, 0]))  # nearest in the group
+            spacing = _median_nearest_px(pts[sel])  # nearest in the group
             square = spacing
             if frac < 0.4 and np.count_nonzero(sel & strong) >= n_corners // 2:
                 # the square size from the strong saddle points alone: weak ones between the
                 # corners (overlays, glare, printing flaws) shorten the nearest distances
                 ps = pts[sel & strong]
-                square = max(spacing, float(np.median(cKDTree(ps).query(ps, k=[2])[0][:, 0])))
+                square = max(spacing, _median_nearest_px(ps))
             m = margin_spacings * spacing + 6.0
             x0, y0 = np.floor(pts[sel].min(axis=0) - m).astype(int)
             x1, y1 = np.ceil(pts[sel].max(axis=0) + m).astype(int)
