@@ -98,8 +98,10 @@ def test_a_fit_that_runs_out_of_steps_says_so(monkeypatch):
     assert (info["method"], info["status"], info["nfev"]) == ("joint", 0, 3)
     fit = calibrate_heikkila1997(data)
     assert fit.extra["solver"]["status"] == 0
-    res = calibrate(data, ["heikkila"], cross_validate=False)
-    assert any("did not converge" in w for w in res.fits["heikkila"].warnings)
+    res = calibrate(data, ["heikkila"])
+    fr = res.fits["heikkila"]
+    assert any("did not converge" in w for w in fr.warnings)
+    assert fr.cv_rms_px is None and fr.cv_folds == 0  # its folds would not converge either
 
 
 def test_heikkila_recovers_truth_within_its_uncertainty():

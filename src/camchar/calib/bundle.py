@@ -346,7 +346,7 @@ def _refine_poses(model, poses, data, kind, iters=4, min_iters=None, rtol=1e-9):
 
 #: Joint Levenberg-Marquardt (:func:`_fit_joint`): most trial steps before it hands over to
 #: variable projection (``max_nfev`` of :func:`fit_bundle` bounds that one).
-LM_MAX_ITERS = 200
+LM_MAX_ITERS = 100
 #: The damping to start from (times the normal matrix's diagonal) and its greatest cut after a
 #: good step. Nielsen's 1e-3 and 1/3 creep on the polynomial angle models, whose monomials are
 #: strongly correlated (a direction whose eigenvalue is far below its diagonal stays damped

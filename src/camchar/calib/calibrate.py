@@ -176,8 +176,9 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None,
     solver = fitted.extra.get("solver") or {}
     if solver.get("status") == 0:
         warns.append(f"the fit did not converge ({solver.get('message')}, {solver.get('nfev')} steps): its "
-                     "parameters are where the solver stopped")
-    cv, nf = _cross_validate(name, fitted, opts) if cross_validate else (None, 0)
+                     "parameters are where the solver stopped, and it is not cross-validated")
+    # a fit that did not converge is not cross-validated: its folds would not converge either
+    cv, nf = _cross_validate(name, fitted, opts) if cross_validate and solver.get("status") != 0 else (None, 0)
     extra = dict(fitted.extra)
     extra["validity"] = model_validity(fitted.model, fitted.data.pixels)
     if not extra["validity"]["valid"]:

@@ -124,10 +124,12 @@ def _circle_boundary(n: int = 64):
     return np.stack([np.cos(phi), np.sin(phi)], axis=-1)
 
 
-def circle_centre_bias(model, poses: np.ndarray, data: CalibData, diameter_m: float, n: int = 64) -> np.ndarray:
+def circle_centre_bias(model, poses: np.ndarray, data: CalibData, diameter_m: float, n: int = 32) -> np.ndarray:
     """Step 3: ``(N, 2)`` image-plane bias (ellipse area centroid minus projected centre) per dot.
 
-    Each dot is a circle of ``diameter_m`` in the board plane (z = 0) around its object point.
+    Each dot is a circle of ``diameter_m`` in the board plane (z = 0) around its object point,
+    its image the polygon of ``n`` projected boundary points (the centroid of the 32-gon is
+    within 2e-4 px of the 256-gon's on the real circle grid, whose largest bias is 0.03 px).
     """
     ring = _circle_boundary(n) * (diameter_m / 2)
     N = data.n_points
