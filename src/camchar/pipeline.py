@@ -78,7 +78,7 @@ def preload_fitting() -> None:
     for the workers forked later to inherit; a module that fails to import is reported by its
     first real use instead."""
     for name in ("camchar.calib.inputs", "camchar.calib.calibrate", "camchar.calib.export", "camchar.calib.formats",
-                 "mrcal"):
+                 "camchar.calib.opencv_fits", "camchar.calib.uncertainty", "mrcal"):
         try:
             __import__(name)
         except Exception:  # noqa: BLE001 - said again, with its reason, where it is used
@@ -265,6 +265,7 @@ def run_calibration(inputs: Sequence[str], out: str | Path, models: Sequence[str
 
                 save(stage / DETECTIONS_FILE, dets, force=True)
 
+        preload_fitting()  # here too when no detection ran beside it: the workers inherit it
         res = fit_and_export(prep, stage, workers, meanwhile=save_detections)
         t3 = time.perf_counter()
         res.save(stage / CALIBRATION_FILE, force=True)

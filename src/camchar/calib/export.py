@@ -54,19 +54,38 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
+
 from camchar.calib.polyangle import PolyAngle
 from camchar.io.atomic import check_writable
 from camchar.parallel import WorkerDied, fork_map
 
 __all__ = ["export_models", "export_fit", "export_targets", "imagecal_order", "EXPORT_FORMATS", "POLY1_KEY",
-           "IMAGECAL_TARGET_PX", "approximation_lines"]
+           "IMAGECAL_TARGET_PX", "imagecal_step_px", "approximation_lines"]
 
 #: Formats written per model, in this order (``json`` is left out: calibration.json has the models).
 EXPORT_FORMATS = ("imagecal", "opencv", "mrcal", "ros")
 
 #: Grid spacing (px) of the rays an imagecal approximation is fitted to and checked on (the grid
-#: includes the last row and column, so the image corners are always checked).
+#: includes the last row and column, so the image corners are always checked), for images of
+#: up to :data:`IMAGECAL_MAX_SAMPLES` grid points; larger images get a coarser grid.
 IMAGECAL_STEP_PX = 8.0
+#: Most grid points (the 8 px grid of a 1032 x 778 image): a polynomial of at most 54 terms
+#: needs far fewer, and the fit's cost grows with them (a 1600 x 1200 image at 8 px holds 30000).
+IMAGECAL_MAX_SAMPLES = 13000
+
+
+def imagecal_step_px(image_size) -> float:
+    """The grid spacing of :func:`imagecal_order` for an image: :data:`IMAGECAL_STEP_PX`, or
+    coarser so that the grid holds about :data:`IMAGECAL_MAX_SAMPLES` points.
+
+    Examples
+    --------
+    >>> imagecal_step_px((640, 480)), imagecal_step_px((1600, 1200))
+    (8.0, 12.2)
+    """
+    w, h = image_size
+    return max(IMAGECAL_STEP_PX, round(float(np.sqrt(w * h / IMAGECAL_MAX_SAMPLES)), 1))
 
 #: The imagecal of a central model holds it to this RMS (px) over the covered image, when an
 #: order of :data:`IMAGECAL_ORDERS` can.
@@ -85,11 +104,12 @@ def _poly1_name(name: str) -> str:
 
 
 def imagecal_order(model, covered=None, target_px: float = IMAGECAL_TARGET_PX,
-                   orders=IMAGECAL_ORDERS, step_px: float = IMAGECAL_STEP_PX) -> tuple[int, dict]:
+                   orders=IMAGECAL_ORDERS, step_px: float | None = None) -> tuple[int, dict]:
     """The lowest order of ``orders`` whose angle polynomial holds ``model`` to ``target_px``
     RMS over the covered image (``covered``: observed pixels; default the whole image), else
     the order that comes closest; with its approximation error (see
-    :func:`camchar.calib.formats.imagecal.fit_polyangle`) and ``target_px``.
+    :func:`camchar.calib.formats.imagecal.fit_polyangle`; on a grid every ``step_px``, default
+    :func:`imagecal_step_px`) and ``target_px``.
 
     Examples
     --------
@@ -103,6 +123,7 @@ def imagecal_order(model, covered=None, target_px: float = IMAGECAL_TARGET_PX,
     """
     from camchar.calib.formats.imagecal import fit_polyangle
 
+    step_px = imagecal_step_px(model.image_size) if step_px is None else step_px
     best = None
     for order in orders:
         _, err = fit_polyangle(model, order=order, step_px=step_px, covered=covered)
@@ -124,8 +145,8 @@ def _plan(name, model, formats, covered=None):
         if fmt not in can:
             continue
         if fmt == "imagecal" and not isinstance(model, PolyAngle):
-            kw = {"step_px": IMAGECAL_STEP_PX, "covered": covered}
-            order, _ = imagecal_order(model, covered)
+            kw = {"step_px": imagecal_step_px(model.image_size), "covered": covered}
+            order, _ = imagecal_order(model, covered, step_px=kw["step_px"])
             plan.append(("imagecal", fmt, output_name(name, fmt), {"order": order, **kw}))
             plan.append((POLY1_KEY, fmt, _poly1_name(name), {"order": 1, **kw}))
         else:
