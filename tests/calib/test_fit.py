@@ -377,3 +377,25 @@ def test_fisheye_fit_is_cv2_fisheye_calibrates_optimum_and_recovers_truth():
     np.testing.assert_allclose(ours.model.params[4:], theirs.model.params[4:], atol=1e-5)
     cov, _, _ = covariance(ours.model, ours.rt_cam_board, data, "pixel", ours.free)
     _within(ours.model.params, lens.params, np.sqrt(np.diag(cov)))
+
+
+def test_first_order_angle_fit_holds_its_scale(monkeypatch):
+    """Raw angle residuals fall with the model's scale, so a fit to them trades pixel error for
+    a smaller angle per pixel and farther boards (on the real rosi, jevois and fish_1 sets it
+    slid all the way: boards kilometres away). In units of the central angle per pixel the
+    first-order fit of a 146 deg lens keeps a lower pixel error and nearer boards."""
+    from synthcal import wide_poses
+
+    from camchar.calib.bundle import synthetic_data
+    from camchar.calib.polyangle import PolyAngle
+
+    lens = OpenCVFisheye((1000, 750), fx=480.0, fy=480.0, cx=502.0, cy=371.0, k1=0.02, k2=-0.005)
+    poses = wide_poses(16, seed=2, max_angle_deg=65)
+    data = synthetic_data(lens, BOARD, poses, noise_px=0.1, seed=5)
+    fit = calibrate(data, ["poly1"], cross_validate=False).fits["poly1"]
+    assert fit.extra["solver"]["status"] == 1
+    monkeypatch.setattr(PolyAngle, "central_ifov", lambda self: (1.0, np.zeros(self.params.size)))
+    raw = calibrate(data, ["poly1"], cross_validate=False).fits["poly1"]
+    assert fit.rms_per_point_px < 0.97 * raw.rms_per_point_px
+    assert fit.model.params[0] > 1.05 * raw.model.params[0]
+    assert np.median(fit.rt_cam_board[:, 5]) < np.median(raw.rt_cam_board[:, 5])

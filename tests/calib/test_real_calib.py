@@ -105,10 +105,27 @@ def test_rosi_charuco_partial_views_match_direct_opencv(real_data):
 @pytest.mark.real
 def test_rosi_circle_grid_gets_the_ellipse_correction_and_matches_opencv(real_data):
     folder = real_data("rosi-industrial-calibration") / "mcircle_10x10" / "images"
-    res = _camchar(sorted(folder.glob("*.png")), Board("dots", 10, 10, 0.0254), ["heikkila", "opencv5"])
+    res = _camchar(sorted(folder.glob("*.png")), Board("dots", 10, 10, 0.0254), ["heikkila", "opencv5", "poly1"])
     cb = res.fits["heikkila"].extra["circle_bias"]
     assert cb is not None and cb["mean_px"] > 0
     _same_as_direct_opencv5(res.fits["opencv5"])  # on the bias-corrected centres camchar used
+    # the first-order angle model keeps its scale: on raw angle residuals it slid to an angle
+    # per pixel of 8e-8 rad with the boards 3 km away (the control below)
+    heik, p1 = res.fits["heikkila"], res.fits["poly1"]
+    assert p1.extra["solver"]["status"] == 1 and p1.extra["validity"]["valid"]
+    assert 0.5 < p1.model.central_ifov()[0] * heik.model.params[0] < 1.5
+    assert 0.5 < np.median(p1.rt_cam_board[:, 5]) / np.median(heik.rt_cam_board[:, 5]) < 2
+    from camchar.calib.polyangle import PolyAngle
+
+    data = p1.data
+    raw_ifov = PolyAngle.central_ifov
+    try:
+        PolyAngle.central_ifov = lambda self: (1.0, np.zeros(self.params.size))
+        raw = calibrate(data, ["poly1"], cross_validate=False).fits["poly1"]
+    finally:
+        PolyAngle.central_ifov = raw_ifov
+    assert abs(raw.model.params[0]) * heik.model.params[0] < 0.01 or not raw.extra["validity"]["valid"]
+    assert p1.rms_per_point_px < raw.rms_per_point_px
 
 
 @pytest.mark.slow

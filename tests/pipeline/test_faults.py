@@ -120,14 +120,19 @@ def test_a_fault_leaves_old_or_new_results_whole(case, tmp_path, inputs, old_res
 
 
 def test_two_runs_at_once_into_one_folder(tmp_path, inputs, old_results, images, cli):
-    # the first run searches images (long enough for the second to start meanwhile)
+    # the first run is stopped (SIGSTOP) while it holds the folder, the second tried meanwhile
     out = tmp_path / "cal"
     shutil.copytree(old_results, out)
     first = cli.start("--quiet", "calibrate", images, "--out", out, "--models", NEW_MODELS, "--force",
                       "--pattern", "chessboard", "--cols", "9", "--rows", "6", "--spacing", "0.026")
     try:
         cli.wait_for(lambda: _staging(out) is not None or first.poll() is not None)
-        second = cli.run("calibrate", inputs["old"], "--out", out, "--models", "heikkila", "--force")
+        os.killpg(first.pid, signal.SIGSTOP)
+        assert _staging(out) is not None, "the first run ended before it could be caught holding the folder"
+        try:
+            second = cli.run("calibrate", inputs["old"], "--out", out, "--models", "heikkila", "--force")
+        finally:
+            os.killpg(first.pid, signal.SIGCONT)
         stdout, stderr = first.communicate(timeout=60)
     finally:
         if first.poll() is None:

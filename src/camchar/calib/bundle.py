@@ -3,7 +3,10 @@
 The residual of a point is either its *pixel* error (projected minus observed) or, for the
 polynomial angle models, its *angle* error: the observed ray (the model applied to the observed
 pixel) against the predicted ray (the pose applied to the board point), as two tangent-plane
-components ``((az_o - az_p) cos el_p, el_o - el_p)`` whose norm is the angle between the rays.
+components ``((az_o - az_p) cos el_p, el_o - el_p)`` whose norm is the angle between the rays,
+divided by the model's central angle per pixel (``PolyAngle.central_ifov``): in raw angles the
+cost falls with the model's scale, and a fit slides towards zero angle per pixel with the
+boards sent to infinity (a linear model fits the affine limit of perspective).
 
 The Jacobian is analytic (each model's ``project_jacobian`` chained with the pose derivative of
 Gallego and Yezzi 2015) and block-sparse: a point's two rows touch the free model parameters
@@ -182,7 +185,12 @@ def _residual_blocks(model, poses, data, kind):
         d_pc[:, 0, :] = -c[:, None] * dang_p[:, 0, :] - (daz * s)[:, None] * dang_p[:, 1, :]
         d_pc[:, 1, :] = -dang_p[:, 1, :]
         d_pose = d_pc @ dpc
-        return r, d_par, d_pose
+        # in units of the central angle per pixel: raw angles would fall with the model's
+        # scale, and the boards sent to infinity would win (a linear model fits the affine limit)
+        ifov, grad = model.central_ifov()
+        ifov = max(ifov, 1e-300)
+        d_par = d_par / ifov - (r / ifov**2)[:, :, None] * grad[None, None, :]
+        return r / ifov, d_par, d_pose / ifov
     raise InputError(f"unknown residual kind {kind!r}")
 
 

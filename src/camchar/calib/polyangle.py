@@ -186,6 +186,22 @@ class PolyAngle(CameraModel):
         return self._p[self.n_terms :]
 
     # --- pixel <-> offsets --------------------------------------------------------------
+    def central_ifov(self) -> tuple[float, np.ndarray]:
+        """The angle per pixel at the origin, the mean of the azimuth's ``u`` and the
+        inclination's ``v`` coefficients (rad/px), and its gradient by the parameters ``(P,)``:
+        the unit of the angle residuals that fit the model (see :mod:`camchar.calib.bundle`).
+
+        Examples
+        --------
+        >>> PolyAngle.first_order((640, 480), 1e-3, 2e-3).central_ifov()[0]
+        0.0015
+        """
+        n = self.n_terms
+        a, b = self._p[0], self._p[n + 1]
+        grad = np.zeros(self._p.size)
+        grad[0], grad[n + 1] = 0.5 * np.sign(a), 0.5 * np.sign(b)
+        return 0.5 * (abs(a) + abs(b)), grad
+
     def offsets(self, pixels: np.ndarray) -> np.ndarray:
         """Direction-corrected offsets ``(u, v)`` of pixels from the origin."""
         px = np.asarray(pixels, dtype=float)
