@@ -446,7 +446,10 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
         bad = now
         data = full.select(~bad)
         if scr is heik:
-            heik = scr = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model)
+            # one step-3 pass per round (dots): warm from the last round's bias-corrected fit,
+            # the centres' correction has converged already (fx within 1e-7 of three passes)
+            heik = scr = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model,
+                                                iterations=1)
         else:
             scr = _refit(scr, data)
     if scr is not heik and bad.any():  # Heikkilä's fit once more, on the screened points
