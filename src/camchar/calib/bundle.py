@@ -222,19 +222,18 @@ def evaluate(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str =
 
 
 def residuals(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:
-    """The ``(N, 2)`` residuals of :func:`evaluate` without their Jacobian.
+    """The ``(N, 2)`` residuals of :func:`evaluate` without their Jacobian: pixels, or for
+    ``kind="angle"`` the angle components in radians (which the fits divide by the model's
+    central angle per pixel).
 
     Examples
     --------
-    >>> import numpy as np
     >>> from camchar.calib import PinholeBrown
     >>> from camchar.targets import Board
-    >>> cam = PinholeBrown((640, 480), fx=500.0, fy=500.0, cx=320.0, cy=240.0)
-    >>> poses = np.array([[0.1, -0.2, 0.0, -0.1, -0.07, 0.6], [-0.2, 0.1, 0.1, -0.1, -0.07, 0.7]])
-    >>> data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), poses)
-    >>> r = residuals(cam.with_params(cam.params + [1, 0, 0, 0, 0, 0, 0, 0, 0]), poses, data)
-    >>> bool(np.allclose(r, evaluate(cam.with_params(cam.params + [1, 0, 0, 0, 0, 0, 0, 0, 0]), poses, data)[2]))
-    True
+    >>> cam, rt = PinholeBrown((640, 480), 500.0, 500.0, 320.0, 240.0), np.array([[0.1, -0.2, 0, -0.1, -0.07, 0.6]])
+    >>> data = synthetic_data(cam, Board("chessboard", 9, 6, 0.026), rt)
+    >>> float(residuals(cam.with_params(cam.params + [0, 0, 1, 0, 0, 0, 0, 0, 0]), rt, data)[0, 0])
+    1.0
     """
     pc = transform_points(poses, data.view, data.object_points)
     if kind == "pixel":
