@@ -9,12 +9,12 @@ Then the library pipeline (:mod:`camchar.pipeline`) is timed stage by stage, to 
 camchar's time goes.
 Rendering the images is not timed.
 
-What bounds camchar's time (2 cores): the interpreter with typer, rich and NumPy (0.12-0.17 s,
-as the script's NumPy and OpenCV), then SciPy's optimize package for the fits (0.35 s of
-imports, loaded while worker processes search the images: about 0.45 s of detection work),
-Heikkilä's fit and the outlier screening (0.1 s, the other fits wait for it), the other fits,
-each followed by its model's files, in worker processes, calibration.json (0.04 s) and the
-results folder swapped into place.
+What bounds camchar's time (2 cores): the interpreter with typer, rich, NumPy and OpenCV (no
+SciPy: the fits use camchar's own Levenberg-Marquardt), the detection in worker processes
+(while this process loads the fitting modules and mrcal), Heikkilä's fit and the outlier
+screening (the other fits wait for it), the other fits, each followed by its model's files, in
+worker processes, calibration.json and the results folder swapped into place; the stage
+timings printed below say how long each takes on this machine.
 
     .venv/bin/python benchmarks/bench_calib_e2e.py [--quick] [--rounds N] [--keep DIR]
 """
