@@ -165,6 +165,14 @@ def _angle_parts(pc):
     return angles_jacobian_from_rays(pc)
 
 
+def _angle_residual(ang_o, ang_p):
+    """The angle residual ``(N, 2)`` of observed and predicted (azimuth, inclination), with the
+    wrapped azimuth difference and ``cos`` of the predicted inclination it used."""
+    daz = np.angle(np.exp(1j * (ang_o[:, 0] - ang_p[:, 0])))  # wrapped to (-pi, pi]
+    c = np.cos(ang_p[:, 1])
+    return np.stack([daz * c, ang_o[:, 1] - ang_p[:, 1]], axis=-1), daz, c
+
+
 def _residual_blocks(model, poses, data, kind):
     """Residuals ``(N, 2)``, d r / d model params ``(N, 2, P)``, d r / d pose ``(N, 2, 6)``."""
     pc, dpc = transform_jacobian(poses, data.view, data.object_points)
@@ -176,9 +184,8 @@ def _residual_blocks(model, poses, data, kind):
     if kind == "angle":
         ang_o, _, dpar_o = model.angles_jacobian(data.pixels, pixel_jacobian=False)
         ang_p, dang_p = _angle_parts(pc)
-        daz = np.angle(np.exp(1j * (ang_o[:, 0] - ang_p[:, 0])))  # wrapped to (-pi, pi]
-        c, s = np.cos(ang_p[:, 1]), np.sin(ang_p[:, 1])
-        r = np.stack([daz * c, ang_o[:, 1] - ang_p[:, 1]], axis=-1)
+        r, daz, c = _angle_residual(ang_o, ang_p)
+        s = np.sin(ang_p[:, 1])
         d_par = dpar_o.copy()
         d_par[:, 0, :] *= c[:, None]
         d_pc = np.empty((pc.shape[0], 2, 3))
@@ -241,9 +248,7 @@ def residuals(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str 
     if kind == "angle":
         from camchar.calib.polyangle import angles_from_rays
 
-        ang_o, ang_p = model.angles(data.pixels), angles_from_rays(pc)
-        daz = np.angle(np.exp(1j * (ang_o[:, 0] - ang_p[:, 0])))
-        return np.stack([daz * np.cos(ang_p[:, 1]), ang_o[:, 1] - ang_p[:, 1]], axis=-1)
+        return _angle_residual(model.angles(data.pixels), angles_from_rays(pc))[0]
     raise InputError(f"unknown residual kind {kind!r}")
 
 
@@ -363,10 +368,10 @@ LM_LAMBDA0, LM_MIN_SHRINK = 1e-6, 0.01
 
 
 def _normal_equations(model, poses, data, kind, free):
-    """The residuals ``(N, 2)`` and the blocks of the normal equations ``J^T J``, ``J^T r`` of
-    the joint problem: per view the pose block ``A`` (V, 6, 6) and ``B`` (V, 6, F) and the
-    pose gradient ``a`` (V, 6); summed over views the camera block ``C`` (F, F) and gradient
-    ``c`` (F,); the cost ``0.5 r^T r``. Non-finite residuals (a point behind the camera)
+    """The blocks of the normal equations ``J^T J``, ``J^T r`` of the joint problem (per view
+    the pose block ``A`` (V, 6, 6) and ``B`` (V, 6, F) and the pose gradient ``a`` (V, 6);
+    summed over views the camera block ``C`` (F, F) and gradient ``c`` (F,)), and the cost
+    ``0.5 r^T r``. Non-finite residuals (a point behind the camera)
     count as 1000 with zero derivatives, as in :func:`fit_bundle`'s other methods."""
     r, d_par, d_pose = _residual_blocks(model, poses, data, kind)
     d_c = d_par if free.all() else d_par[:, :, free]
@@ -380,7 +385,7 @@ def _normal_equations(model, poses, data, kind, free):
     nf = d_c.shape[2]
     blocks = {"A": N[:, :6, :6], "B": N[:, :6, 6:6 + nf], "a": N[:, :6, -1],
               "C": N[:, 6:6 + nf, 6:6 + nf].sum(axis=0), "c": N[:, 6:6 + nf, -1].sum(axis=0)}
-    return r, blocks, 0.5 * float(np.sum(r * r))
+    return blocks, 0.5 * float(np.sum(r * r))
 
 
 def _damped_step(nb, lam, dp, dc):
@@ -430,7 +435,7 @@ def _fit_joint(model, poses, data, kind, free, max_iters, ftol, xtol=1e-12, gtol
         return model.with_params(p)
 
     m = model_of(x)
-    _, nb, cost = _normal_equations(m, poses, data, kind, free)
+    nb, cost = _normal_equations(m, poses, data, kind, free)
     dp = np.maximum(np.diagonal(nb["A"], axis1=1, axis2=2), 0.0)
     dc = np.maximum(np.diag(nb["C"]), 0.0)
     lam, nu, nfev, status, message = LM_LAMBDA0, 2.0, 1, 0, "the most iterations were reached"
@@ -452,7 +457,7 @@ def _fit_joint(model, poses, data, kind, free, max_iters, ftol, xtol=1e-12, gtol
         predicted = -0.5 * g_d + 0.5 * lam * dDd
         x_new, poses_new = x + step_c, poses + step_p
         m_new = model_of(x_new)
-        _, nb_new, cost_new = _normal_equations(m_new, poses_new, data, kind, free)
+        nb_new, cost_new = _normal_equations(m_new, poses_new, data, kind, free)
         nfev += 1
         rho = (cost - cost_new) / predicted if predicted > 0 else -1.0
         scaled_step = np.sqrt(dDd)
