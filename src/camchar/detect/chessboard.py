@@ -65,6 +65,7 @@ import numpy as np
 from camchar.detect.image import to_gray
 from camchar.detect.locate import board_regions
 from camchar.detect.ordering import order_with_info
+from camchar.detect.quantiles import median
 from camchar.detect.refine import CORNER_REFINERS, neighbour_spacing_px
 from camchar.detect.result import Detection
 from camchar.targets import Board
@@ -160,7 +161,7 @@ def _crop(gray, box, spacing_px=0.0, min_square_px=None) -> _Crop:
 
 def _subpix(gray, c, cols, rows):
     """``cv2.cornerSubPix`` at full resolution, its window a quarter of the median corner spacing."""
-    spacing = float(np.median(neighbour_spacing_px(Board("chessboard", cols, rows, 1.0), c)))
+    spacing = float(median(neighbour_spacing_px(Board("chessboard", cols, rows, 1.0), c)))
     win = int(np.clip(round(spacing / 4), 2, 11))
     c = cv2.cornerSubPix(gray, c.astype(np.float32).reshape(-1, 1, 2), (win, win), (-1, -1), _SUBPIX_CRITERIA)
     return c.reshape(-1, 2).astype(float)

@@ -43,6 +43,8 @@ from typing import NamedTuple
 import cv2
 import numpy as np
 
+from camchar.detect.quantiles import median
+
 __all__ = ["Region", "board_regions", "chessboard_regions", "locate_chessboard", "saddle_points"]
 
 
@@ -137,7 +139,7 @@ def _linked_groups(pts: np.ndarray) -> np.ndarray:
 
 def _median_nearest_px(pts: np.ndarray) -> float:
     """Median distance from each point to its nearest other point."""
-    return float(np.median(_distances(pts).min(axis=1)))
+    return median(_distances(pts).min(axis=1))
 
 
 class Region(NamedTuple):
@@ -196,7 +198,7 @@ def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8
     small, large = [], []
     # Weak maxima (texture, clutter) below a fraction of the typical strong response go; a
     # board in a busy scene links to clutter at the low threshold and stands alone at the high.
-    typical = np.median(val0[: max(n_corners // 2, 1)])
+    typical = median(val0[: max(n_corners // 2, 1)])
     for frac in (0.15, 0.4):
         keep = val0 > frac * typical
         pts, strong = pts0[keep], val0[keep] > 0.4 * typical

@@ -46,6 +46,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from camchar.detect.quantiles import quantile
 from camchar.targets import Board
 
 __all__ = ["refine_corners_symmetric", "refine_dots_centroid", "refine_dots_ellipse", "CORNER_REFINERS",
@@ -352,7 +353,7 @@ def refine_dots_ellipse(image: np.ndarray, board: Board, pixels: np.ndarray, ups
         inside = rb <= win_m
         if inside.sum() < 9:
             continue
-        hi, lo = np.percentile(patch[inside], 95), np.percentile(patch[inside], 2)
+        hi, lo = quantile(patch[inside], 0.95), quantile(patch[inside], 0.02)
         patch[~inside] = hi  # neighbouring dots outside the window are not seen
         big = cv2.resize(patch, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_CUBIC)
         mask = (big < 0.5 * (hi + lo)).astype(np.uint8)
