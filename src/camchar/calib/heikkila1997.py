@@ -42,13 +42,16 @@ from __future__ import annotations
 import numpy as np
 
 from camchar.calib.bundle import CalibData, Fitted, fit_bundle
-from camchar.calib.geometry import (dlt_camera, homography_dlt, pose_from_homography, transform_points,
-                                    zhang_intrinsics)
+from camchar.calib.geometry import (dlt_camera, homography_dlt, pose_from_homography, rotation_matrix,
+                                    transform_points, zhang_intrinsics)
 from camchar.calib.pinhole import PinholeBrown
 from camchar.errors import InputError
 
 __all__ = ["Fitted", "closed_form_start", "radial_start", "calibrate_heikkila1997", "circle_centre_bias",
            "fit_inverse_model", "apply_inverse_model", "HEIKKILA_FREE"]
+
+#: Step 2 <-> 3 stop once no dot's bias moved by more than this (px) in an iteration.
+BIAS_SETTLED_PX = 1e-4
 
 #: f, aspect (as fx, fy), principal point, k1, k2, p1, p2 free; k3 fixed at 0.
 HEIKKILA_FREE = np.array([True] * 8 + [False])
@@ -133,17 +136,20 @@ def circle_centre_bias(model, poses: np.ndarray, data: CalibData, diameter_m: fl
     """
     ring = _circle_boundary(n) * (diameter_m / 2)
     N = data.n_points
-    pts = np.repeat(data.object_points, n, axis=0)
-    pts[:, :2] += np.tile(ring, (N, 1))
-    view = np.repeat(data.view, n)
-    q = model.project(transform_points(poses, view, pts)).reshape(N, n, 2)
+    # boundary point j of dot i in the camera frame: its centre's plus the ring offset turned by
+    # the view's rotation (the board's x and y axes), without a rotation matrix per point
+    R = rotation_matrix(poses[:, :3])[data.view]  # (N, 3, 3)
+    centres = transform_points(poses, data.view, data.object_points)
+    rim = (R[:, :, :2] @ ring.T).transpose(0, 2, 1) + centres[:, None, :]  # (N, n, 3)
+    q = model.project(np.concatenate([rim.reshape(-1, 3), centres]))
+    centre = q[N * n:]
+    q = q[: N * n].reshape(N, n, 2)
     x, y = q[..., 0], q[..., 1]
     x1, y1 = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
     cr = x * y1 - x1 * y
     area = cr.sum(axis=1) / 2
     cx = ((x + x1) * cr).sum(axis=1) / (6 * area)
     cy = ((y + y1) * cr).sum(axis=1) / (6 * area)
-    centre = model.project(transform_points(poses, data.view, data.object_points))
     return np.stack([cx, cy], axis=-1) - centre
 
 
@@ -212,7 +218,8 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
     start : (K, poses, method), optional
         A step-1 result to reuse.
     iterations : int
-        Step 2 <-> 3 iterations for circular targets.
+        Step 2 <-> 3 iterations at most for circular targets (fewer once the bias has settled:
+        :data:`BIAS_SETTLED_PX`).
     initial : PinholeBrown, optional
         A fitted model to start step 2 from instead of ``start``'s ``K`` with no distortion
         (a refit after outliers were dropped starts at the previous optimum).
@@ -252,12 +259,16 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
     used = data
     bias_stats = None
     if circular and diameter_m:
+        bias = circle_centre_bias(model, poses, data, diameter_m)
         for _ in range(iterations):
-            bias = circle_centre_bias(model, poses, data, diameter_m)
             used = CalibData(data.image_size, data.view, data.point, data.object_points, data.pixels - bias,
                              list(data.view_names), data.planar, dict(data.meta))
             model, poses, info = fit_bundle(model, poses, used, "pixel", HEIKKILA_FREE)
-        bias = circle_centre_bias(model, poses, data, diameter_m)
+            moved = circle_centre_bias(model, poses, data, diameter_m)
+            settled = np.abs(moved - bias).max() < BIAS_SETTLED_PX
+            bias = moved
+            if settled:  # another refit would move no observation by more than this
+                break
         bn = np.linalg.norm(bias, axis=1)
         bias_stats = {"mean_px": float(bn.mean()), "max_px": float(bn.max()), "diameter_m": float(diameter_m)}
     fx, fy, cx, cy, k1, k2, p1, p2, _ = model.params

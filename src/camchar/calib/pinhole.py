@@ -32,8 +32,8 @@ __all__ = ["PinholeBrown", "OpenCVRational", "OpenCVIntrinsics", "distort_normal
 _INTR = ("fx", "fy", "cx", "cy")
 
 
-def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool = True
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool = True, jacobians: bool = True
+                       ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """Apply Brown / OpenCV-rational distortion to normalised coordinates.
 
     Parameters
@@ -46,6 +46,9 @@ def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool = True
         ``False`` for a model without the denominator (``k4 = k5 = k6 = 0``): the derivatives
         by ``k4, k5, k6`` are not computed and their ``d_k`` columns are zero (with any of them
         non-zero they are computed all the same).
+    jacobians : bool
+        ``False``: only ``xyd`` (``d_xy`` and ``d_k`` are None), for projecting alone (half
+        the time).
 
     Returns
     -------
@@ -63,16 +66,15 @@ def distort_normalised(xy: np.ndarray, k: np.ndarray, rational: bool = True
     r4 = r2 * r2
     r6 = r4 * r2
     num = 1 + k1 * r2 + k2 * r4 + k3 * r6
-    dnum = k1 + 2 * k2 * r2 + 3 * k3 * r4
-    if rational:
-        den = 1 + k4 * r2 + k5 * r4 + k6 * r6
-        rad = num / den
-        drad = (dnum * den - num * (k4 + 2 * k5 * r2 + 3 * k6 * r4)) / den**2
-    else:
-        rad, drad = num, dnum
+    den = 1 + k4 * r2 + k5 * r4 + k6 * r6 if rational else None
+    rad = num / den if rational else num
     xy2 = 2 * x * y
     xd = x * rad + p1 * xy2 + p2 * (r2 + 2 * x * x)
     yd = y * rad + p1 * (r2 + 2 * y * y) + p2 * xy2
+    if not jacobians:
+        return np.stack([xd, yd], axis=-1), None, None
+    dnum = k1 + 2 * k2 * r2 + 3 * k3 * r4
+    drad = (dnum * den - num * (k4 + 2 * k5 * r2 + 3 * k6 * r4)) / den**2 if rational else dnum
     n = x.shape[0]
     d_xy = np.empty((n, 2, 2))
     d_xy[:, 0, 0] = rad + 2 * x * x * drad + 2 * p1 * y + 6 * p2 * x
@@ -135,7 +137,7 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
         z = points_cam[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = points_cam[:, :2] / z[:, None]
-        xyd, _, _ = distort_normalised(xy, self._k8(params), self._rational)
+        xyd, _, _ = distort_normalised(xy, self._k8(params), self._rational, jacobians=False)
         out = xyd * params[None, :2] + params[None, 2:4]
         out[~(z > 0)] = np.nan
         return out
@@ -182,7 +184,7 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
             xy = xy - np.stack([sx, sy], axis=-1)
             if np.nanmax(np.abs(r), initial=0.0) < 1e-14:
                 break
-        xyd, _, _ = distort_normalised(xy, k, self._rational)
+        xyd, _, _ = distort_normalised(xy, k, self._rational, jacobians=False)
         bad = ~np.all(np.abs(xyd - target) < 1e-9, axis=1)
         rays = np.concatenate([xy, np.ones((xy.shape[0], 1))], axis=1)
         rays /= np.linalg.norm(rays, axis=1, keepdims=True)
