@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, TypeVar
 
 import typer
-from rich.console import Console
 
 from camchar.errors import CamcharError
 from camchar.io.atomic import json_default
@@ -43,11 +42,39 @@ class _State:
 
 
 state = _State()
-console = Console(highlight=False, soft_wrap=True)
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-if not console.is_terminal and "COLUMNS" not in os.environ:
-    # Piped or captured output: rich would squeeze tables to 80 columns and elide numbers.
-    console.width = 160
+
+
+def _stdout_console():
+    from rich.console import Console
+
+    c = Console(highlight=False, soft_wrap=True)
+    if not c.is_terminal and "COLUMNS" not in os.environ:
+        # Piped or captured output: rich would squeeze tables to 80 columns and elide numbers.
+        c.width = 160
+    return c
+
+
+def _stderr_console():
+    from rich.console import Console
+
+    return Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+class _LazyConsole:
+    """A rich ``Console`` made on first use: importing rich costs 30 ms of every command's
+    start-up, and a ``--quiet --json`` run never prints through it."""
+
+    def __init__(self, make: Callable[[], Any]):
+        self._make, self._console = make, None
+
+    def __getattr__(self, name):
+        if self._console is None:
+            self._console = self._make()
+        return getattr(self._console, name)
+
+
+console = _LazyConsole(_stdout_console)
+err_console = _LazyConsole(_stderr_console)
 
 
 class Terminated(KeyboardInterrupt):
