@@ -172,6 +172,8 @@ def fit_and_export(prep, folder: Path, workers: int = 2, meanwhile: Callable[[],
     def one(name):  # in a worker
         fr, warning = fit_model(prep, name)
         errors = export_fit(fr, folder)[1] if fr is not None else []
+        if fr is not None:
+            fr.encode_residuals()  # the bulk of calibration.json, encoded beside the other fits
         return fr, warning, errors
 
     first = [meanwhile]  # runs beside the first round only

@@ -200,7 +200,7 @@ class PolyAngle(CameraModel):
         a, b = self._p[0], self._p[n + 1]
         grad = np.zeros(self._p.size)
         grad[0], grad[n + 1] = 0.5 * np.sign(a), 0.5 * np.sign(b)
-        return 0.5 * (abs(a) + abs(b)), grad
+        return float(0.5 * (abs(a) + abs(b))), grad
 
     def offsets(self, pixels: np.ndarray) -> np.ndarray:
         """Direction-corrected offsets ``(u, v)`` of pixels from the origin."""

@@ -77,7 +77,7 @@ import numpy as np
 from camchar.calib.bundle import CalibData
 from camchar.calib.model import CameraModel, model_from_dict
 from camchar.errors import InputError
-from camchar.io.atomic import atomic_write_json
+from camchar.io.atomic import atomic_write_json, raw_json
 from camchar.targets import Board
 from camchar.io.jsonfile import read_json
 
@@ -151,6 +151,7 @@ class FitResult:
     files: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
     imagecal_approximation: list | None = None
+    _residuals_json: dict | None = field(default=None, repr=False, compare=False)
 
     @property
     def param_std(self) -> np.ndarray:
@@ -186,7 +187,28 @@ class FitResult:
                 out[v] = np.sqrt(np.mean(np.sum(self.residual_px[m] ** 2, axis=1)))
         return out
 
-    def to_dict(self) -> dict[str, Any]:
+    def residuals_record(self, encoded: bool = False) -> dict[str, Any]:
+        """Per point: view and point index, observed pixel and residuals (``calibration.json``'s
+        ``residuals``); ``encoded``: each array as its JSON text (:class:`~camchar.io.atomic.RawJSON`),
+        encoded once and kept (the bulk of the file: a worker encodes it beside the other fits,
+        :meth:`encode_residuals`)."""
+        if encoded and self._residuals_json is not None:
+            return self._residuals_json
+        rec = {
+            "view": self.data.view.tolist(), "point": self.data.point.tolist(),
+            "observed_px": _arr(self.data.pixels, PX_DECIMALS), "residual_px": _arr(self.residual_px, PX_DECIMALS),
+            "residual_rad": None if self.residual_rad is None else _arr(self.residual_rad, RAD_DECIMALS),
+        }
+        return {k: raw_json(v) for k, v in rec.items()} if encoded else rec
+
+    def encode_residuals(self) -> None:
+        """Encode :meth:`residuals_record` now and keep the text for :meth:`to_dict`
+        ``(encoded=True)``: the residuals are final once the fit is finished."""
+        self._residuals_json = self.residuals_record(encoded=True)
+
+    def to_dict(self, encoded: bool = False) -> dict[str, Any]:
+        """The fit's ``calibration.json`` record; ``encoded``: its per-point arrays as JSON text
+        (see :meth:`residuals_record`), for :func:`~camchar.io.atomic.dumps_json`."""
         names = list(self.model.param_names)
         sd = self.param_std
         return {
@@ -203,11 +225,7 @@ class FitResult:
             "per_view_rms_px": _arr(self.per_view_rms_px),
             "views": list(self.data.view_names),
             "rt_cam_board": _arr(self.rt_cam_board),
-            "residuals": {
-                "view": self.data.view.tolist(), "point": self.data.point.tolist(),
-                "observed_px": _arr(self.data.pixels, PX_DECIMALS), "residual_px": _arr(self.residual_px, PX_DECIMALS),
-                "residual_rad": None if self.residual_rad is None else _arr(self.residual_rad, RAD_DECIMALS),
-            },
+            "residuals": self.residuals_record(encoded),
             "outliers": self.outliers,
             "warnings": self.warnings,
             "cv_rms_px": _f(self.cv_rms_px),
@@ -233,14 +251,15 @@ class CalibrationResult:
     recommended: dict | None = None
     warnings: list[str] = field(default_factory=list)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, encoded: bool = False) -> dict[str, Any]:
+        """The ``calibration.json`` content (``encoded``: see :meth:`FitResult.to_dict`)."""
         return {
             "schema": SCHEMA,
             "created": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "image_size": list(self.image_size),
             "board": None if self.board is None else self.board.to_dict(),
             "data": self.data_summary,
-            "models": {n: f.to_dict() for n, f in self.fits.items()},
+            "models": {n: f.to_dict(encoded) for n, f in self.fits.items()},
             "comparison": self.comparison,
             "model_diff": self.model_diff,
             "recommended": self.recommended,
@@ -249,7 +268,7 @@ class CalibrationResult:
 
     def save(self, path, force: bool = False) -> Path:
         """Write ``calibration.json`` atomically (refusing to overwrite unless ``force``)."""
-        return atomic_write_json(path, self.to_dict(), force=force)
+        return atomic_write_json(path, self.to_dict(encoded=True), force=force)
 
 
 # --- reading calibration.json back: one typed, read-only view for the report and other readers ----

@@ -97,7 +97,8 @@ def register(app: typer.Typer) -> None:
                         "model_selection": res.data_summary.get("model_selection"),
                         "files": {n: dict(fr.files) for n, fr in res.fits.items()},
                         "imagecal_approximation": {n: f.imagecal_approximation for n, f in res.fits.items()
-                                                   if f.imagecal_approximation}})
+                                                   if f.imagecal_approximation},
+                        "timings_s": {k: round(v, 4) for k, v in run.timings_s.items()}})
         else:
             _print_summary(res, out)
         raise typer.Exit(EXIT_PARTIAL if run.partial else EXIT_OK)

@@ -17,7 +17,7 @@ import numpy as np
 from camchar.errors import InputError, OutputExistsError
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "check_writable", "check_folder_writable",
-           "dumps_json", "json_default"]
+           "dumps_json", "json_default", "RawJSON", "raw_json"]
 
 
 def _umask() -> int:
@@ -124,6 +124,25 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
+class RawJSON(str):
+    """JSON text that :func:`dumps_json` writes as it is: a large array encoded ahead of time
+    (in a worker process, say, so the encoding is off the serial path)."""
+
+
+def raw_json(obj: Any) -> RawJSON:
+    """``obj`` (numbers, lists, arrays; non-finite numbers as ``NaN``) encoded on one line, as
+    :func:`dumps_json` would write it.
+
+    Examples
+    --------
+    >>> print(dumps_json({"a": raw_json(np.array([[1.5, 2.0]]))}))
+    {
+      "a": [[1.5, 2.0]]
+    }
+    """
+    return RawJSON(json.JSONEncoder(default=json_default, allow_nan=True).encode(_plain(obj)))
+
+
 def dumps_json(obj: Any, indent: int = 2) -> str:
     """JSON text with objects indented and arrays of numbers kept on one line.
 
@@ -154,6 +173,8 @@ def dumps_json(obj: Any, indent: int = 2) -> str:
         t = type(o)
         if t is str:  # the common leaves, without the encoder's set-up
             return text(o)
+        if t is RawJSON:
+            return o
         if t is int or t is float and math.isfinite(o):
             return repr(o)
         pad, inner = " " * (indent * level), " " * (indent * (level + 1))
