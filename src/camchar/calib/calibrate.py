@@ -46,7 +46,7 @@ import numpy as np
 from camchar.calib.bundle import CalibData, Fitted, covariance, fit_bundle, fit_poses, refit_subsets, residuals
 from camchar.calib.diagnostics import observability_warnings, projection_diff
 from camchar.calib.fisheye import fit_fisheye
-from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start
+from camchar.calib.heikkila1997 import calibrate_heikkila1997, closed_form_start, fit_inverse_model
 from camchar.calib.inputs import screen_views
 from camchar.calib.polyfit import angle_residuals_to_px, fit_polyangle
 from camchar.calib.result import CalibrationResult, FitResult
@@ -423,7 +423,7 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
     except np.linalg.LinAlgError:
         raise InputError("degenerate geometry: the closed-form start failed (are the views all alike?)", src) from None
     opts["closed_form"] = start
-    heik = calibrate_heikkila1997(data, start=start)
+    heik = calibrate_heikkila1997(data, start=start, inverse=False)  # step 4 once, on the final fit
     if not np.all(np.isfinite(heik.model.params)):
         raise InputError("degenerate geometry: the fit did not converge", src)
     # Robust screening: points far beyond the residual spread of a screening fit - Heikkilä's,
@@ -449,11 +449,13 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
             # one step-3 pass per round (dots): warm from the last round's bias-corrected fit,
             # the centres' correction has converged already (fx within 1e-7 of three passes)
             heik = scr = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model,
-                                                iterations=1)
+                                                iterations=1, inverse=False)
         else:
             scr = _refit(scr, data)
     if scr is not heik and bad.any():  # Heikkilä's fit once more, on the screened points
-        heik = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model)
+        heik = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model,
+                                      inverse=False)
+    heik.extra["inverse_model"] = fit_inverse_model(heik.model)
     opts["closed_form"] = (start[0], heik.rt_cam_board, start[2])
     outliers = list(blunders) + [
         {"view": full.view_names[full.view[i]], "point": int(full.point[i]), "residual_px": float(norm[i]),

@@ -204,7 +204,8 @@ def _start_cost(model, points_cam, pixels) -> float:
 
 
 def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, circular: bool = False,
-                           start=None, iterations: int = 3, initial: PinholeBrown | None = None) -> Fitted:
+                           start=None, iterations: int = 3, initial: PinholeBrown | None = None,
+                           inverse: bool = True) -> Fitted:
     """Heikkilä and Silvén's (1997) four-step calibration of a pinhole + ``k1 k2 p1 p2`` camera.
 
     Parameters
@@ -223,6 +224,9 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
     initial : PinholeBrown, optional
         A fitted model to start step 2 from instead of ``start``'s ``K`` with no distortion
         (a refit after outliers were dropped starts at the previous optimum).
+    inverse : bool
+        Fit step 4's inverse model (``extra["inverse_model"]``; ``None`` without: a screening
+        round's fit, whose model is refitted, has no use for it).
 
     Returns
     -------
@@ -277,7 +281,7 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
         "heikkila_parameters": {"f_px": fx, "aspect": fy / fx, "u0": cx, "v0": cy, "k1": k1, "k2": k2,
                                 "p1": p1, "p2": p2},
         "circle_bias": bias_stats,
-        "inverse_model": fit_inverse_model(model),
+        "inverse_model": fit_inverse_model(model) if inverse else None,
         "solver": info,
     }
     return Fitted(model, poses, used, free=HEIKKILA_FREE.copy(), extra=extra)

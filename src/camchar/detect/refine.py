@@ -256,7 +256,9 @@ def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, it
     ----------
     - Heikkilä, J. and Silvén, O. (1997). CVPR 1997.
     """
-    img = np.asarray(image, dtype=np.float64)
+    # single precision over the windows (half the memory traffic): every per-pixel quantity is
+    # an offset from the dot's centre, so the sums keep far better than 1e-4 px
+    img = np.asarray(image, dtype=np.float32)
     H, W = img.shape
     pix = np.asarray(pixels, dtype=float).reshape(-1, 2)
     A, win_m, dot_m = _dot_windows(board, pix)
@@ -281,9 +283,9 @@ def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, it
         xs = base[:, 0, None] + k  # (M, S)
         ys = base[:, 1, None] + k
         patch = img[np.clip(ys, 0, H - 1)[:, :, None], np.clip(xs, 0, W - 1)[:, None, :]]  # (M, S, S)
-        ox = (xs - ca[:, 0, None])[:, None, :]  # offsets from the centre, x along the last axis
-        oy = (ys - ca[:, 1, None])[:, :, None]
-        ai = Ainv[active]
+        ox = (xs - ca[:, 0, None]).astype(np.float32)[:, None, :]  # offsets from the centre, x along the last axis
+        oy = (ys - ca[:, 1, None]).astype(np.float32)[:, :, None]
+        ai = Ainv[active].astype(np.float32)
         bx = ai[:, 0, 0, None, None] * ox + ai[:, 0, 1, None, None] * oy  # board metres
         by = ai[:, 1, 0, None, None] * ox + ai[:, 1, 1, None, None] * oy
         rb = np.sqrt(bx * bx + by * by)
@@ -319,8 +321,8 @@ def refine_dots_centroid(image: np.ndarray, board: Board, pixels: np.ndarray, it
         tot = wgt.sum(axis=(1, 2))
         ok &= tot > 0
         tot = np.where(ok, tot, 1.0)
-        cx = (wgt * np.broadcast_to(xs[:, None, :], patch.shape)).sum(axis=(1, 2)) / tot
-        cy = (wgt * np.broadcast_to(ys[:, :, None], patch.shape)).sum(axis=(1, 2)) / tot
+        cx = ca[:, 0] + (wgt * oxb).sum(axis=(1, 2), dtype=np.float64) / tot
+        cy = ca[:, 1] + (wgt * oyb).sum(axis=(1, 2), dtype=np.float64) / tot
         c[active[ok]] = np.stack([cx, cy], axis=1)[ok]
         active = active[ok]
     out = pix.copy()
