@@ -689,8 +689,9 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
 
 def fit_poses(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:
     """Refit only the view poses with the model fixed (used for held-out views): up to 15
-    Gauss-Newton steps, fewer once no view's cost falls any more."""
-    ps, _, _, _ = _refine_poses(model, np.asarray(poses, float), data, kind, iters=15, min_iters=3)
+    Gauss-Newton steps, fewer once no view's cost falls by 1e-7 of itself (the residuals are
+    then within 1e-7 relative of their optimum; held-out poses start close to it)."""
+    ps, _, _, _ = _refine_poses(model, np.asarray(poses, float), data, kind, iters=15, min_iters=1, rtol=1e-7)
     return ps
 
 
