@@ -324,7 +324,7 @@ def test_refit_subsets_one_step_and_fallback():
     import numpy as np
 
     from camchar.calib import PinholeBrown
-    from camchar.calib.bundle import fit_bundle, refit_subsets, synthetic_data
+    from camchar.calib.bundle import fit_bundle, fit_poses, refit_subsets, residuals, synthetic_data
     from camchar.calib.calibrate import calibrate
     from camchar.targets import Board
 
@@ -337,13 +337,19 @@ def test_refit_subsets_one_step_and_fallback():
     sd = np.sqrt(np.diag(fr.cov))[fr.free]
     for start, want in ((fr.model, "one-step"), (fr.model.with_params(fr.model.params * [1.03, 1.03, 1, 1, 0.5, 0.5,
                                                                                        1, 1, 1]), "refit")):
-        out = refit_subsets(start, fr.rt_cam_board, fr.data, "pixel", fr.free, sub)
-        for (m, how), s in zip(out, sub):
+        held = [np.setdiff1d(np.arange(10), s) for s in sub]
+        out = refit_subsets(start, fr.rt_cam_board, fr.data, "pixel", fr.free, sub, held_out=held)
+        for (m, how, test_poses), s, t in zip(out, sub, held):
             assert how == want
             ref, _, _ = fit_bundle(fr.model, fr.rt_cam_board[s], fr.data.subset_views(s), "pixel", fr.free)
             # within a fifth of a standard deviation of the subset's optimum (one step is not
             # iterated to convergence; a refit is)
             assert np.all(np.abs(m.params - ref.params)[fr.free] < (0.2 if how == "one-step" else 1e-3) * sd)
+            # the held-out views' poses: those fit_poses finds for that model from the full fit's
+            dt = fr.data.subset_views(t)
+            want_poses = fit_poses(m, fr.rt_cam_board[t], dt, "pixel")
+            np.testing.assert_allclose(test_poses, want_poses, atol=1e-7)
+            assert np.sum(residuals(m, test_poses, dt) ** 2) <= np.sum(residuals(m, want_poses, dt) ** 2) * (1 + 1e-9)
 
 
 def test_a_model_whose_solver_fails_is_left_out_and_the_others_go_on(monkeypatch):

@@ -45,6 +45,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,7 +54,7 @@ from camchar.calib.model import CameraModel
 from camchar.errors import InputError
 
 __all__ = ["CalibData", "Fitted", "evaluate", "residuals", "normal_matrix", "fit_bundle", "covariance",
-           "synthetic_data", "fit_poses"]
+           "synthetic_data", "fit_poses", "refit_subsets", "Refit"]
 
 
 @dataclass
@@ -607,8 +608,30 @@ def _fit_sparse(model, poses, data, kind, free, max_nfev, ftol):
                           "message": str(sol.message), "method": "sparse"}
 
 
+class Refit(NamedTuple):
+    """One subset's refit (:func:`refit_subsets`): the model (None when its fit failed), how it
+    was found (``"one-step"``, ``"refit"``, ``"failed"``) and the poses of the views held out,
+    fitted with that model (None when none were given)."""
+
+    model: CameraModel | None
+    how: str
+    held_out_poses: np.ndarray | None = None
+
+
+def _fit_residuals(model, poses, data, kind):
+    """The residuals the fits minimise (:func:`_residual_blocks`'), without their Jacobians:
+    pixels, or angles in units of the model's central angle per pixel."""
+    r = residuals(model, poses, data, kind)
+    return r / max(model.central_ifov()[0], 1e-300) if kind == "angle" else r
+
+
+def _cost(model, poses, data, kind) -> float:
+    r = _fit_residuals(model, poses, data, kind)
+    return float(np.sum(r * r)) if np.all(np.isfinite(r)) else np.inf
+
+
 def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str, free: np.ndarray,
-                  subsets) -> list[tuple[CameraModel, str]]:
+                  subsets, held_out=None) -> list[Refit]:
     """The model refitted to each subset of views, starting from the optimum of all views.
 
     Leaving some views out moves the optimum little, so one Gauss-Newton step from the full
@@ -624,12 +647,16 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
     ----------
     subsets : sequence of (K,) int arrays
         View indices of each subset.
+    held_out : sequence of int arrays, optional
+        Per subset, views whose poses are to be fitted with its model (cross-validation's test
+        views): from their first-order response to the model's change (``-A_v^-1 B_v dp``),
+        then refined as :func:`fit_poses` does.
 
     Returns
     -------
-    list of (CameraModel or None, str)
-        The refitted model and ``"one-step"`` or ``"refit"`` per subset (``None, "failed"``
-        where the subset's own fit fails too).
+    list of Refit
+        Per subset: the refitted model and ``"one-step"`` or ``"refit"`` (``None, "failed"``
+        where the subset's own fit fails too), and the held-out views' poses.
 
     References
     ----------
@@ -651,40 +678,51 @@ def refit_subsets(model: CameraModel, poses: np.ndarray, data: CalibData, kind: 
     S = C - np.swapaxes(B, 1, 2) @ X[:, :, :-1]
     g = c - (np.swapaxes(B, 1, 2) @ X[:, :, -1:])[:, :, 0]
     out = []
-    for sub in subsets:
-        sub = np.asarray(sub)
-        dsub = data.subset_views(sub)
-        St, gt = S[sub].sum(axis=0), g[sub].sum(axis=0)
-        d = np.sqrt(np.maximum(np.diag(St), 1e-300))
-        try:
-            step = -np.linalg.lstsq(St / np.outer(d, d), gt / d, rcond=None)[0] / d
-        except np.linalg.LinAlgError:  # non-finite blocks (a view with points behind the camera)
-            step = np.full(int(free.sum()), np.nan)
-        if np.all(np.isfinite(step)):
-            predicted = -0.5 * float(gt @ step)
-            p = model.params.copy()
-            p[free] += step
-            m1 = model.with_params(p)
-            # The poses at their first-order response to the step (-A^-1 B dp): where the cost
-            # there already falls as predicted the step holds (re-optimised poses could only
-            # lower it further); otherwise the poses are refined and the step checked again.
-            start = poses[sub] - X[sub, :, :-1] @ step
-            c0 = float(cost_v[sub].sum())
-            for iters in (0, POSE_MAX_ITERS):
-                _, r1, _, _ = _refine_poses(m1, start, dsub, kind, iters=iters, min_iters=min(iters, 1))
-                actual = c0 - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
-                ok = predicted <= 1e-12 * max(c0, 1e-300) or 0.8 <= actual / predicted <= 1.2
-                if ok:
-                    break
-            if ok:
-                out.append((m1, "one-step"))
-                continue
-        try:
-            m2, _, _ = fit_bundle(model, poses[sub], dsub, kind, free)
-            out.append((m2, "refit"))
-        except (np.linalg.LinAlgError, ValueError):  # the subset determines nothing: left out
-            out.append((None, "failed"))
+    for i, sub in enumerate(subsets):
+        fitted, how = _refit_one(model, poses, data, kind, free, np.asarray(sub), S, g, X, cost_v)
+        test_poses = None
+        if held_out is not None and fitted is not None:
+            test = np.asarray(held_out[i])
+            dtest = data.subset_views(test)
+            step = fitted.params[free] - model.params[free]
+            start = poses[test] - X[test, :, :-1] @ step
+            # the response is first-order: where the model moved far (an overfitted order), the
+            # poses of the full fit may be the better start
+            test_poses = fit_poses(fitted, min((start, poses[test]), key=lambda ps: _cost(fitted, ps, dtest, kind)),
+                                   dtest, kind)
+        out.append(Refit(fitted, how, test_poses))
     return out
+
+
+def _refit_one(model, poses, data, kind, free, sub, S, g, X, cost_v):
+    """:func:`refit_subsets` for one subset: ``(model or None, how)``."""
+    dsub = data.subset_views(sub)
+    St, gt = S[sub].sum(axis=0), g[sub].sum(axis=0)
+    d = np.sqrt(np.maximum(np.diag(St), 1e-300))
+    try:
+        step = -np.linalg.lstsq(St / np.outer(d, d), gt / d, rcond=None)[0] / d
+    except np.linalg.LinAlgError:  # non-finite blocks (a view with points behind the camera)
+        step = np.full(int(free.sum()), np.nan)
+    if np.all(np.isfinite(step)):
+        predicted = -0.5 * float(gt @ step)
+        p = model.params.copy()
+        p[free] += step
+        m1 = model.with_params(p)
+        # The poses at their first-order response to the step (-A^-1 B dp): where the cost
+        # there already falls as predicted the step holds (re-optimised poses could only
+        # lower it further); otherwise the poses are refined and the step checked again.
+        start = poses[sub] - X[sub, :, :-1] @ step
+        c0 = float(cost_v[sub].sum())
+        for iters in (0, POSE_MAX_ITERS):
+            r1 = (_fit_residuals(m1, start, dsub, kind) if iters == 0 else
+                  _refine_poses(m1, start, dsub, kind, iters=iters, min_iters=1)[1])
+            actual = c0 - 0.5 * float(np.sum(r1 * r1)) if np.all(np.isfinite(r1)) else -np.inf
+            if predicted <= 1e-12 * max(c0, 1e-300) or 0.8 <= actual / predicted <= 1.2:
+                return m1, "one-step"
+    try:
+        return fit_bundle(model, poses[sub], dsub, kind, free)[0], "refit"
+    except (np.linalg.LinAlgError, ValueError):  # the subset determines nothing: left out
+        return None, "failed"
 
 
 def fit_poses(model: CameraModel, poses: np.ndarray, data: CalibData, kind: str = "pixel") -> np.ndarray:

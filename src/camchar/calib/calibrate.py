@@ -126,9 +126,10 @@ def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
 
     Every model but mrcal's (those fitted by OpenCV too: their parameters are camchar models
     that the bundle adjustment evaluates) is refitted to each training subset by
-    :func:`~camchar.calib.bundle.refit_subsets` from the full optimum (a fold whose fit fails
-    is left out); mrcal's by their registry fit, seeded the same way. The held-out views' poses are then fitted with the
-    camera fixed."""
+    :func:`~camchar.calib.bundle.refit_subsets` from the full optimum, which also fits the
+    held-out views' poses with the camera fixed (a fold whose fit fails is left out); mrcal's
+    by their registry fit, seeded the same way, and the held-out poses by
+    :func:`~camchar.calib.bundle.fit_poses`."""
     data = fitted.data
     V = data.n_views
     if V < 6:
@@ -138,23 +139,22 @@ def _cross_validate(name, fitted: Fitted, opts, folds: int = 5):
     tests = [order[f::k] for f in range(k)]
     trains = [np.setdiff1d(order, t) for t in tests]
     if name.startswith("mrcal"):
-        models = []
-        for tr in trains:
+        refits = []
+        for tr, te in zip(trains, tests):
             try:
                 start = (fitted.model, fitted.rt_cam_board[tr])
-                models.append(_fitter(name)(data.subset_views(tr), start, dict(opts)).model)
+                m = _fitter(name)(data.subset_views(tr), start, dict(opts)).model
+                refits.append((m, fit_poses(m, fitted.rt_cam_board[te], data.subset_views(te), fitted.kind)))
             except Exception:  # noqa: BLE001 - a fold that fails is left out of the estimate
-                models.append(None)
+                refits.append((None, None))
     else:
-        models = [m for m, _ in refit_subsets(fitted.model, fitted.rt_cam_board, data, fitted.kind, fitted.free,
-                                              trains)]
+        refits = [(f.model, f.held_out_poses) for f in refit_subsets(
+            fitted.model, fitted.rt_cam_board, data, fitted.kind, fitted.free, trains, held_out=tests)]
     errs = []
-    for test, m in zip(tests, models):
+    for test, (m, ps) in zip(tests, refits):
         if m is None:
             continue
-        dte = data.subset_views(test)
-        ps = fit_poses(m, fitted.rt_cam_board[test], dte, fitted.kind)
-        rpx, _ = _residuals(replace(fitted, model=m, rt_cam_board=ps, data=dte))
+        rpx, _ = _residuals(replace(fitted, model=m, rt_cam_board=ps, data=data.subset_views(test)))
         errs.append(np.sum(rpx**2, axis=1))
     if not errs:
         return None, 0
