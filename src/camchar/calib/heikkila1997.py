@@ -223,7 +223,9 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
         :data:`BIAS_SETTLED_PX`).
     initial : PinholeBrown, optional
         A fitted model to start step 2 from instead of ``start``'s ``K`` with no distortion
-        (a refit after outliers were dropped starts at the previous optimum).
+        (a refit after outliers were dropped starts at the previous optimum). For dots it is
+        taken to be a bias-corrected optimum: step 3's bias is computed from it at once, and
+        not again after the last iteration (the bias then reported is the one fitted with).
     inverse : bool
         Fit step 4's inverse model (``extra["inverse_model"]``; ``None`` without: a screening
         round's fit, whose model is refitted, has no use for it).
@@ -259,15 +261,20 @@ def calibrate_heikkila1997(data: CalibData, diameter_m: float | None = None, cir
             model = trial
     else:
         model = initial
-    model, poses, info = fit_bundle(model, poses, data, "pixel", HEIKKILA_FREE)
+    circular = bool(circular and diameter_m)
+    warm = circular and initial is not None
+    if not warm:  # (a warm start is a bias-corrected optimum already: step 3 goes first)
+        model, poses, info = fit_bundle(model, poses, data, "pixel", HEIKKILA_FREE)
     used = data
     bias_stats = None
-    if circular and diameter_m:
+    if circular:
         bias = circle_centre_bias(model, poses, data, diameter_m)
-        for _ in range(iterations):
+        for it in range(iterations):
             used = CalibData(data.image_size, data.view, data.point, data.object_points, data.pixels - bias,
                              list(data.view_names), data.planar, dict(data.meta))
             model, poses, info = fit_bundle(model, poses, used, "pixel", HEIKKILA_FREE)
+            if warm and it == iterations - 1:
+                break  # the bias of a warm start's neighbourhood has settled already
             moved = circle_centre_bias(model, poses, data, diameter_m)
             settled = np.abs(moved - bias).max() < BIAS_SETTLED_PX
             bias = moved
