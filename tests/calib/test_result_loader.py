@@ -108,3 +108,21 @@ def test_incomplete_or_corrupt_files_are_refused_naming_the_file(written, tmp_pa
     with pytest.raises(InputError) as e:
         load_calibration(q)
     assert e.value.path == str(q) and words in str(e.value)
+
+
+def test_residuals_encoded_ahead_write_the_same_file(written, tmp_path):
+    # a fit's per-point arrays encoded in its worker (encode_residuals) give the same text as
+    # the writer's encoding of the plain record (non-finite values included)
+    from camchar.io.atomic import dumps_json
+
+    p, fit = written
+    fit.residual_px[0, 0] = np.nan
+    r = CalibrationResult((320, 240), None, {}, {"heikkila": fit})
+    fit.encode_residuals()
+    ahead = r.save(tmp_path / "ahead.json").read_text()
+    plain = dumps_json(r.to_dict())  # the plain lists through the writer's own encoder
+    assert isinstance(r.to_dict()["models"]["heikkila"]["residuals"]["view"], list)
+    strip = lambda t: "\n".join(s for s in t.splitlines() if '"created"' not in s)  # noqa: E731
+    assert strip(plain) == strip(ahead)
+    rec = json.loads(ahead)["models"]["heikkila"]["residuals"]
+    assert rec["view"] == fit.data.view.tolist() and rec["residual_px"][0][0] is None  # null in JSON
