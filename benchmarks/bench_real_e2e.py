@@ -6,10 +6,12 @@ from each set's ``meta.json``), both commands run as fresh processes in alternat
 (OpenCV, camchar, OpenCV, camchar ...) on a folder of links to the set's images, so the
 interpreter's start-up and the imports count for both. Printed per set: views found by each,
 median wall and CPU seconds (the child's own user + system time, from ``os.wait4``), the
-camchar/OpenCV ratio, and where camchar's time goes, measured in this process with the
-library calls the CLI makes: start-up (``camchar --version`` as a process), detection (CPU per
-image in one process with one OpenCV thread, and the wall time of the two-worker batch), the
-fits (``calibrate``, per model), and the files.
+camchar/OpenCV ratio, and where camchar's time goes: the timed runs' own stage timings
+(``calibrate --json`` prints them: detection by the two workers, Heikkila's fit and the
+screening, the other models, the files; medians over the rounds), the start-up, imports and
+exit beyond them, detection CPU per image in this process with one OpenCV thread, and each
+model's fitting time. Start-up floors (the interpreter, ``import numpy, cv2``, ``camchar
+--version``) are printed first.
 
 The OpenCV scripts: chessboards ``findChessboardCornersSB`` (default flags) and
 ``calibrateCamera`` (``cv2.fisheye.calibrate`` for the fisheye sets, as OpenCV's own fisheye
@@ -173,13 +175,20 @@ def time_set(s: RealSet, base: Path, script: Path) -> dict:
     folder = link_folder(s, base)
     cmds = {"opencv": [sys.executable, str(script), str(folder), s.board.pattern, s.lens, json.dumps(geometry(s))],
             "camchar": camchar_cmd(s, folder, base / f"{s.label}-out")}
-    res = {k: {"wall": [], "cpu": [], "out": "", "rc": 0} for k in cmds}
+    res = {k: {"wall": [], "cpu": [], "out": "", "rc": 0, "timings": []} for k in cmds}
     for _ in range(ROUNDS):
         for k, cmd in cmds.items():
             wall, cpu, rc, out = run(cmd)
             res[k]["wall"].append(wall)
             res[k]["cpu"].append(cpu)
             res[k]["out"], res[k]["rc"] = out, rc
+            if k == "camchar":
+                try:
+                    res[k]["timings"].append(json.loads(out[out.index("{"):])["timings_s"])
+                except (ValueError, KeyError):
+                    pass
+    if len(res["camchar"]["timings"]) != ROUNDS:  # an older camchar: no stage timings
+        res["camchar"]["timings"] = []
     return res
 
 
@@ -200,30 +209,41 @@ def _views(res) -> tuple[str, str]:
     return ocv, cc
 
 
-def stages(s: RealSet, out: Path) -> list[tuple[str, float]]:
-    """Where camchar's time goes: detection CPU per image (one thread), then one run of the
-    pipeline the CLI runs (:func:`camchar.pipeline.run_calibration`), stage by stage."""
+#: The CLI's stages (``calibrate --json``'s ``timings_s``), as printed.
+STAGE_NAMES = {"inputs": "read + detect, 2 worker processes",
+               "prepare": "Heikkila's fit and the outlier screening",
+               "fits": "every other model: fit, diagnostics, cross-validation, files; 2 workers",
+               "save": "calibration.json", "commit": "results folder swapped in"}
+
+
+def stages(s: RealSet, res: dict, out: Path) -> list[tuple[str, float]]:
+    """Where camchar's time goes: detection CPU per image (one thread, in this process), then
+    the timed runs' own account of their stages (median over the rounds of ``calibrate
+    --json``'s ``timings_s``; start-up, imports and exit are the wall time beyond them), and
+    each model's fitting time from the last run's ``calibration.json``."""
     from camchar.detect.board import detect_board
-    from camchar.pipeline import run_calibration
 
     t = []
     cv2.setNumThreads(1)
     c0 = time.process_time()
     grays = [cv2.imread(str(f), cv2.IMREAD_UNCHANGED) for f in s.files]
-    t.append(("read images (CPU per image, one thread)", (time.process_time() - c0) / len(s.files)))
+    t.append(("read images (CPU per image, one thread, this process)", (time.process_time() - c0) / len(s.files)))
     c0 = time.process_time()
     for g in grays:
         detect_board(g, s.board)
-    t.append(("detect (CPU per image, one thread)", (time.process_time() - c0) / len(s.files)))
+    t.append(("detect (CPU per image, one thread, this process)", (time.process_time() - c0) / len(s.files)))
     cv2.setNumThreads(-1)
-    run = run_calibration([str(f) for f in s.files], out / "stages", board=s.board, workers=2, force=True)
-    names = {"inputs": "read + detect, 2 worker processes (wall)",
-             "prepare": "Heikkila's fit and the outlier screening (wall)",
-             "fits": "every other model: fit, diagnostics, cross-validation, files; 2 workers (wall)",
-             "save": "calibration.json (wall)", "commit": "results folder swapped in (wall)"}
-    t += [(names.get(k, k), v) for k, v in run.timings_s.items()]
-    for name, fr in run.result.fits.items():
-        t.append((f"  {name} fit (its worker's time)", fr.fit_time_s))
+    runs = res["camchar"]["timings"]
+    if runs:
+        rest = [w - sum(r.values()) for w, r in zip(res["camchar"]["wall"], runs)]
+        t.append(("start-up, imports, exit (the run's wall time beyond its stages)", statistics.median(rest)))
+        for k in runs[0]:
+            t.append((f"{STAGE_NAMES.get(k, k)} (wall)", statistics.median(r.get(k, 0.0) for r in runs)))
+    try:
+        models = json.loads((out / "calibration.json").read_text())["models"]
+        t += [(f"  {name} fit (its worker's time)", m["fit_time_s"]) for name, m in models.items()]
+    except (OSError, ValueError, KeyError):
+        pass
     return t
 
 
@@ -324,11 +344,11 @@ def main() -> int:
               f"{min(pairs):.2f}-{max(pairs):.2f}), CPU {cpu_ratio:.2f}x")
         if STAGES:
             try:
-                parts = stages(s, base / f"{s.label}-lib")
+                parts = stages(s, res, base / f"{s.label}-out")
             except Exception as e:  # noqa: BLE001 - a library API changed: say so, keep the rest
                 print(f"   stages: skipped ({type(e).__name__}: {e})")
                 continue
-            print("   where camchar's time goes (this process, imports paid):")
+            print("   where camchar's time goes (medians of the timed runs, but the detection CPU):")
             for k, v in parts:
                 print(f"     {k:62s} {1000 * v:8.1f} ms")
     video(base, sets)
