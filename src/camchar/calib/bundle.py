@@ -183,21 +183,22 @@ def _residual_blocks(model, poses, data, kind):
         d_pose = d_pts @ dpc
         return r, d_par, d_pose
     if kind == "angle":
-        ang_o, _, dpar_o = model.angles_jacobian(data.pixels, pixel_jacobian=False)
         ang_p, dang_p = _angle_parts(pc)
-        r, daz, c = _angle_residual(ang_o, ang_p)
-        s = np.sin(ang_p[:, 1])
-        d_par = dpar_o.copy()
-        d_par[:, 0, :] *= c[:, None]
-        d_pc = np.empty((pc.shape[0], 2, 3))
-        d_pc[:, 0, :] = -c[:, None] * dang_p[:, 0, :] - (daz * s)[:, None] * dang_p[:, 1, :]
-        d_pc[:, 1, :] = -dang_p[:, 1, :]
-        d_pose = d_pc @ dpc
         # in units of the central angle per pixel: raw angles would fall with the model's
         # scale, and the boards sent to infinity would win (a linear model fits the affine limit)
         ifov, grad = model.central_ifov()
         ifov = max(ifov, 1e-300)
-        d_par = d_par / ifov - (r / ifov**2)[:, :, None] * grad[None, None, :]
+        c = np.cos(ang_p[:, 1])  # (as _angle_residual's)
+        scale = np.stack([c / ifov, np.full(c.shape, 1.0 / ifov)], axis=1)
+        ang_o, _, d_par = model.angles_jacobian(data.pixels, pixel_jacobian=False, row_scale=scale)
+        r, daz, c = _angle_residual(ang_o, ang_p)
+        s = np.sin(ang_p[:, 1])
+        d_pc = np.empty((pc.shape[0], 2, 3))
+        d_pc[:, 0, :] = -c[:, None] * dang_p[:, 0, :] - (daz * s)[:, None] * dang_p[:, 1, :]
+        d_pc[:, 1, :] = -dang_p[:, 1, :]
+        d_pose = d_pc @ dpc
+        for k in np.flatnonzero(grad):  # the scale's own derivative: a few parameters only
+            d_par[:, :, k] -= r * (grad[k] / ifov**2)
         return r / ifov, d_par, d_pose / ifov
     raise InputError(f"unknown residual kind {kind!r}")
 

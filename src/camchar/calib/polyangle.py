@@ -222,9 +222,10 @@ class PolyAngle(CameraModel):
         n = self.n_terms
         return np.stack([m @ p[:n], m @ p[n:]], axis=-1).reshape(px.shape[:-1] + (2,))
 
-    def angles_jacobian(self, pixels: np.ndarray, pixel_jacobian: bool = True):
+    def angles_jacobian(self, pixels: np.ndarray, pixel_jacobian: bool = True, row_scale: np.ndarray | None = None):
         """Angles ``(N, 2)``, d angles / d pixel ``(N, 2, 2)`` (None when not ``pixel_jacobian``)
-        and d angles / d params ``(N, 2, P)``."""
+        and d angles / d params ``(N, 2, P)``, its rows times ``row_scale`` ``(N, 2)`` when given
+        (a fit's residual weights, applied as the block is built)."""
         px = np.asarray(pixels, dtype=float).reshape(-1, 2)
         uv = self.offsets(px)
         n = self.n_terms
@@ -241,8 +242,12 @@ class PolyAngle(CameraModel):
             m = monomials(uv, self.exponents)
         ang = np.stack([m @ a, m @ b], axis=-1)
         d_par = np.zeros((px.shape[0], 2, 2 * n))
-        d_par[:, 0, :n] = m
-        d_par[:, 1, n:] = m
+        if row_scale is None:
+            d_par[:, 0, :n] = m
+            d_par[:, 1, n:] = m
+        else:
+            np.multiply(m, row_scale[:, 0, None], out=d_par[:, 0, :n])
+            np.multiply(m, row_scale[:, 1, None], out=d_par[:, 1, n:])
         return ang, d_px, d_par
 
     # --- camera interface ---------------------------------------------------------------
