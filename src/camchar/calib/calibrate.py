@@ -356,6 +356,12 @@ def _screen_fit(name, heik: Fitted, opts) -> Fitted:
         return heik  # the screening model failed: fall back to Heikkilä's residuals
 
 
+def _circular(data: CalibData) -> bool:
+    """Dots (their centres corrected by Heikkilä's step 3)."""
+    board = data.meta.get("board")
+    return board is not None and board.pattern in ("dots", "acircles")
+
+
 def _refit(fitted: Fitted, data: CalibData) -> Fitted:
     """``fitted``'s model refitted to ``data`` (fewer points), warm from its optimum."""
     model, poses, info = fit_bundle(fitted.model, fitted.rt_cam_board, data, fitted.kind, fitted.free)
@@ -386,6 +392,9 @@ class Prepared:
     selection: dict = field(default_factory=dict)
     #: ``{name: (model, poses)}``: a start other than the screening fit (set by :func:`fit_rounds`).
     seeds: dict = field(default_factory=dict)
+    #: False when ``heik`` is Heikkilä's fit before the screening (``heik.data`` the screened
+    #: points all the same): its refit on those is left to :func:`fit_model`.
+    heik_final: bool = True
 
 
 def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
@@ -452,10 +461,18 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
                                                 iterations=1, inverse=False)
         else:
             scr = _refit(scr, data)
-    if scr is not heik and bad.any():  # Heikkilä's fit once more, on the screened points
+    # Heikkilä's fit once more, on the screened points: here for dots (its bias-corrected centres
+    # are every model's observations); otherwise by its own model's fit_model, beside the other
+    # fits (they start from the screening fit), with the screened points as its data meanwhile
+    heik_final = not (scr is not heik and bad.any())
+    if not heik_final and _circular(data):
         heik = calibrate_heikkila1997(data, start=(start[0], heik.rt_cam_board, start[2]), initial=heik.model,
                                       inverse=False)
-    heik.extra["inverse_model"] = fit_inverse_model(heik.model)
+        heik_final = True
+    if heik_final:
+        heik.extra["inverse_model"] = fit_inverse_model(heik.model)
+    else:
+        heik = replace(heik, data=data)
     opts["closed_form"] = (start[0], heik.rt_cam_board, start[2])
     outliers = list(blunders) + [
         {"view": full.view_names[full.view[i]], "point": int(full.point[i]), "residual_px": float(norm[i]),
@@ -469,7 +486,7 @@ def prepare(data: CalibData, models=None, rejected: list[dict] | None = None,
     added = [m for m in WIDE_ADDED if m not in models] if (auto and wide) else []
     selection = {"auto": bool(auto), "wide": bool(wide), "why": why, "screening_model": screen, "added": added}
     return Prepared(data, heik, heik_time, screen, scr, outliers, rejected, int(n_total), models + added, opts,
-                    cross_validate, bool(auto), bool(wide), selection)
+                    cross_validate, bool(auto), bool(wide), selection, heik_final=heik_final)
 
 
 def follow_up_models(prep: Prepared, outcomes: dict) -> list[str]:
@@ -537,7 +554,10 @@ def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
     heik, scr = prep.heik, prep.scr
     try:
         if name == "heikkila":
-            fitted, t1 = heik, time.perf_counter() - prep.heik_time_s
+            t1 = time.perf_counter() - prep.heik_time_s
+            fitted = heik if prep.heik_final else calibrate_heikkila1997(
+                heik.data, start=(prep.opts["closed_form"][0], heik.rt_cam_board, prep.opts["closed_form"][2]),
+                initial=heik.model)  # warm from the fit before the screening
         elif name == prep.screen and scr is not heik:
             fitted = scr  # the screening fit is this model's fit on the screened data
         else:
