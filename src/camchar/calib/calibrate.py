@@ -191,6 +191,9 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None,
                      outliers=list(outliers or []), warnings=warns, cv_rms_px=cv, cv_folds=nf, fit_time_s=fit_time,
                      files={}, extra=extra)
     _add_uncertainty(fr)
+    # what the comparison and the results file want of each model, here (in the fit's worker)
+    fr.field_of_view_deg()
+    fr.grid_rays(DIFF_STEP_PX)
     return fr
 
 
@@ -222,7 +225,7 @@ def _summary_row(fr: FitResult) -> dict:
             "rms_per_point_px": fr.rms_per_point_px, "rms_per_coordinate_px": fr.rms_per_coordinate_px,
             "rms_angle_rad": fr.rms_angle_rad, "cv_rms_px": fr.cv_rms_px,
             "fx": float(fx), "fy": float(fy), "cx": float(cx), "cy": float(cy),
-            "fov_deg": m.field_of_view_deg(), "max_diff_px": {}, "max_diff_observed_px": {}}
+            "fov_deg": fr.field_of_view_deg(), "max_diff_px": {}, "max_diff_observed_px": {}}
 
 
 def _score(fr: FitResult) -> float:
@@ -696,6 +699,9 @@ def fit_rounds(prep: Prepared, fit_many: Callable[[list[str]], list]) -> dict:
     return outcomes
 
 
+#: Grid step (px) of the projection differences between models.
+DIFF_STEP_PX = 16
+
 #: Up to this many models every pair is compared; beyond, each model with the recommended one.
 ALL_PAIRS_UP_TO = 5
 
@@ -711,9 +717,11 @@ def _compare(res: CalibrationResult) -> None:
     rows = {n: _summary_row(f) for n, f in res.fits.items()}
     names = list(res.fits)
     res.recommended = _recommend(res.fits)
-    rays: dict = {}  # each model's grid rays, unprojected once for all its pairs
+    # each model's grid rays, unprojected once for all its pairs (by its fit's worker)
+    rays = {(id(f.model), DIFF_STEP_PX): (f.model, f.grid_rays(DIFF_STEP_PX)) for f in res.fits.values()}
     for a, b in _pairs(names, (res.recommended or {}).get("model")):
-        d = projection_diff(res.fits[a].model, res.fits[b].model, observed=res.fits[a].data.pixels, rays=rays)
+        d = projection_diff(res.fits[a].model, res.fits[b].model, step_px=DIFF_STEP_PX,
+                            observed=res.fits[a].data.pixels, rays=rays)
         res.model_diff.append({"a": a, "b": b, **d})
         for x, y in ((a, b), (b, a)):
             rows[x]["max_diff_px"][y] = d["max_px"]

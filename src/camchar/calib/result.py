@@ -152,6 +152,7 @@ class FitResult:
     extra: dict = field(default_factory=dict)
     imagecal_approximation: list | None = None
     _residuals_json: dict | None = field(default=None, repr=False, compare=False)
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def param_std(self) -> np.ndarray:
@@ -186,6 +187,21 @@ class FitResult:
             if m.any():
                 out[v] = np.sqrt(np.mean(np.sum(self.residual_px[m] ** 2, axis=1)))
         return out
+
+    def field_of_view_deg(self) -> dict[str, float]:
+        """The model's :meth:`~camchar.calib.model.CameraModel.field_of_view_deg`, computed
+        once (in the fit's worker: the comparison and ``calibration.json`` both want it)."""
+        if "fov_deg" not in self._cache:
+            self._cache["fov_deg"] = self.model.field_of_view_deg()
+        return dict(self._cache["fov_deg"])
+
+    def grid_rays(self, step_px: int) -> np.ndarray:
+        """The model's rays ``(M, 3)`` at ``model.pixel_grid(step_px)``, computed once (the
+        projection differences between models compare them pair by pair)."""
+        key = ("grid_rays", int(step_px))
+        if key not in self._cache:
+            self._cache[key] = self.model.unproject(self.model.pixel_grid(int(step_px)))
+        return self._cache[key]
 
     def residuals_record(self, encoded: bool = False) -> dict[str, Any]:
         """Per point: view and point index, observed pixel and residuals (``calibration.json``'s
@@ -230,7 +246,7 @@ class FitResult:
             "warnings": self.warnings,
             "cv_rms_px": _f(self.cv_rms_px),
             "cv_folds": self.cv_folds,
-            "fov_deg": {k: _f(v) for k, v in self.model.field_of_view_deg().items()},
+            "fov_deg": {k: _f(v) for k, v in self.field_of_view_deg().items()},
             "files": dict(self.files),
             "imagecal_approximation": self.imagecal_approximation,
             "fit_time_s": float(self.fit_time_s),
