@@ -10,11 +10,18 @@ moves both figures alike. Target: camchar's total per set at most 1.0x SB's (aim
 at least as many views found. Also prints which of camchar's paths found each view (board
 region, downscaled or not, or full frame; classic or SB) and the CPU of the region search alone.
 
-    .venv/bin/python benchmarks/bench_detect_real.py [--profile SET]
+After the chessboard sets, the ChArUco sets: camchar's ``detect_charuco`` against OpenCV's
+``cv2.aruco.CharucoDetector(board).detectBoard(gray)`` with default parameters (the plain
+script), timed the same way (alternating, best of ``CAMCHAR_BENCH_ROUNDS``, images decoded
+before timing), with the views and corners each found. Target: camchar's CPU at most 0.7x
+the plain detector's, with at least as many corners; also prints which marker-search path
+(:func:`camchar.detect.charuco.find_markers`) each view took.
+
+    .venv/bin/python benchmarks/bench_detect_real.py [--profile SET] [--charuco]
 
 ``CAMCHAR_BENCH_SETS`` (comma list of set labels, e.g. ``bouguet,gopro``) limits the sets;
-``--profile SET`` prints a cProfile of camchar's detection on that set. Exits 0; a set that
-is absent is skipped with the reason.
+``--profile SET`` prints a cProfile of camchar's detection on that set; ``--charuco`` runs
+the ChArUco section only. Exits 0; a set that is absent is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -176,6 +183,67 @@ def print_set(s: RealSet, r: dict) -> None:
         print(f"{'':13s} found by SB only: {', '.join(r['lost'])}")
 
 
+def _plain_charuco(gray, detector):
+    _, ids, _, _ = detector.detectBoard(gray)
+    return 0 if ids is None else len(ids)
+
+
+def _camchar_charuco(gray, board):
+    from camchar.detect.charuco import detect_charuco
+
+    return detect_charuco(gray, board)
+
+
+def bench_charuco_set(s: RealSet, rounds: int = ROUNDS) -> dict:
+    """Per-image best-of-``rounds`` CPU seconds of the plain CharucoDetector and of camchar,
+    and the corners each found (camchar: of its usable views)."""
+    from camchar.synth.patterns import charuco_board
+
+    plain = cv2.aruco.CharucoDetector(charuco_board(s.board))
+    imgs = [read_gray(f) for f in s.files]
+    t_pl = np.full(len(imgs), np.inf)
+    t_cc = np.full(len(imgs), np.inf)
+    n_pl, n_cc, how = [0] * len(imgs), [0] * len(imgs), [""] * len(imgs)
+    for _ in range(rounds):
+        for i, g in enumerate(imgs):
+            dt, n_pl[i] = _cpu(_plain_charuco, g, plain)
+            t_pl[i] = min(t_pl[i], dt)
+            dt, det = _cpu(_camchar_charuco, g, s.board)
+            t_cc[i] = min(t_cc[i], dt)
+            n_cc[i] = det.n_points if det.usable else 0
+            how[i] = det.meta.get("path", "")
+    return {"n": len(imgs), "plain": t_pl, "camchar": t_cc, "corners_plain": np.array(n_pl),
+            "corners_camchar": np.array(n_cc), "how": how}
+
+
+def print_charuco_set(s: RealSet, r: dict, min_corners: int = 6) -> None:
+    w, h = read_gray(s.files[0]).shape[::-1]
+    ratio = r["camchar"].sum() / r["plain"].sum()
+    npl, ncc = r["corners_plain"], r["corners_camchar"]
+    ok = ratio <= 0.7 and ncc.sum() >= npl[npl >= min_corners].sum()
+    print(f"{s.label:13s} {r['n']:3d} x {w}x{h} {s.board.cols}x{s.board.rows}: views (>= {min_corners} corners) "
+          f"plain {int((npl >= min_corners).sum()):2d}, camchar {int((ncc >= min_corners).sum()):2d} | corners plain "
+          f"{int(npl.sum())} ({int(npl[npl >= min_corners].sum())} in those views), camchar {int(ncc.sum())} | "
+          f"CPU ms/image plain {1e3 * r['plain'].mean():5.1f} (median {1e3 * np.median(r['plain']):5.1f}), camchar "
+          f"{1e3 * r['camchar'].mean():5.1f} (median {1e3 * np.median(r['camchar']):5.1f}) -> ratio {ratio:.2f} "
+          f"[target <= 0.7, corners >= plain's] {'OK' if ok else 'MISSED'}")
+    paths = {}
+    for k in r["how"]:
+        paths[k] = paths.get(k, 0) + 1
+    print(f"{'':13s} camchar's marker search: " + "; ".join(f"{k} {n}" for k, n in sorted(paths.items())))
+    fewer = [s.files[i].name for i in range(r["n"]) if ncc[i] < npl[i] and npl[i] >= min_corners]
+    if fewer:
+        print(f"{'':13s} fewer corners than plain: {', '.join(fewer)}")
+
+
+def charuco_section(sets: list[RealSet]) -> None:
+    sets = [s for s in sets if s.board.pattern == "charuco"]
+    print(f"== ChArUco detection, CPU per image, one OpenCV thread, best of {ROUNDS} alternating rounds: "
+          f"camchar detect_charuco vs CharucoDetector(board).detectBoard (default parameters)")
+    for s in sets:
+        print_charuco_set(s, bench_charuco_set(s))
+
+
 def profile(label: str) -> None:
     (s,), _ = real_sets([label])
     imgs = [read_gray(f) for f in s.files]
@@ -195,7 +263,10 @@ def main() -> int:
     sets, skipped = real_sets()
     for why in skipped:
         print(f"skipped {why}")
-    sets = [s for s in sets if s.board.pattern == "chessboard"]
+    if "--charuco" in sys.argv:
+        charuco_section(sets)
+        return 0
+    all_sets, sets = sets, [s for s in sets if s.board.pattern == "chessboard"]
     print(f"== chessboard detection, CPU per image, one OpenCV thread, best of {ROUNDS} alternating rounds "
           f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     tot = {"sb": 0.0, "camchar": 0.0}
@@ -207,6 +278,7 @@ def main() -> int:
     if sets:
         print(f"== all sets: camchar {tot['camchar']:.2f} s CPU, SB {tot['sb']:.2f} s: ratio "
               f"{tot['camchar'] / tot['sb']:.2f}")
+    charuco_section(all_sets)
     return 0
 
 

@@ -1,9 +1,33 @@
-"""ChArUco corners via OpenCV's ``cv2.aruco.CharucoDetector``; partial boards are kept.
+"""ChArUco corners via OpenCV's ArUco detector, searched where the board is; partial boards kept.
 
 Views near the image edge, which pin down distortion, often show only part of the board;
 ChArUco's markers identify every corner, so those views are usable. A view with fewer
 than ``min_corners`` corners (default 6, enough for a homography with some redundancy) is
 ``not-found``; with some but not all corners it is ``partial``.
+
+Where the markers are searched
+------------------------------
+Marker detection (adaptive thresholds at three window sizes, contours, decoding) is nearly
+all of the cost, and it grows with the area searched and the clutter in it. So:
+
+1. A cheap pass: the image area-averaged to half size (when its long side reaches
+   :data:`HALF_SIZE_FROM_PX`), one threshold window (3 px). Nothing found: OpenCV's default
+   detection on the whole frame at full resolution (``"full frame"``).
+2. The markers found give a homography of the board (board metres -> pixels), hence which
+   markers should be seen (all four corners inside the image), where, and how large.
+3. Each marker that should be seen but was not is searched for with OpenCV's default
+   detection in a window around its predicted place (one window around all of them when
+   those overlap), with the marker perimeter limits narrowed to the predicted sizes
+   (``"searched"``). The windows are area-averaged by an integer factor when the smallest
+   marker keeps :data:`MIN_CELL_PX` pixels per bit cell (``"searched, downscaled"``); what
+   that misses is searched for again at full resolution.
+
+Marker corners found at a factor ``f`` go to full-resolution pixels by the area-averaging
+geometry ``(c + 0.5) f - 0.5`` (a downscaled pixel's centre is the centre of the ``f x f``
+pixels it averages), and are refined by ``cv2.cornerSubPix`` at full resolution as OpenCV's
+``CORNER_REFINE_SUBPIX`` does. The ChArUco corners are interpolated from the markers and
+refined by ``cv2.cornerSubPix`` at full resolution (``CharucoDetector.detectBoard`` given
+the markers), then by the point-symmetry refinement of :mod:`camchar.detect.refine`.
 
 Ids are OpenCV's ChArUco corner ids, which equal camchar's feature ids
 (``row * cols + col`` over the inner corners), so ``object_points`` come from
@@ -13,6 +37,9 @@ References
 ----------
 - Garrido-Jurado, S. et al. (2014). Automatic generation and detection of highly reliable
   fiducial markers under occlusion. Pattern Recognition 47(6), 2280-2292.
+- Romero-Ramirez, F. J., Munoz-Salinas, R., Medina-Carnicer, R. (2018). Speeded up detection
+  of squared fiducial markers. Image and Vision Computing 76, 38-47 (markers searched at a
+  reduced resolution, corners brought back to full resolution).
 - OpenCV, "Detection of ChArUco Boards" tutorial (objdetect / aruco module).
 
 Examples
@@ -27,6 +54,9 @@ Examples
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -35,22 +65,225 @@ from camchar.detect.refine import CORNER_REFINERS
 from camchar.detect.result import Detection
 from camchar.targets import Board
 
-__all__ = ["detect_charuco"]
+__all__ = ["detect_charuco", "find_markers", "MIN_CELL_PX", "HALF_SIZE_FROM_PX"]
 
-_DETECTORS: dict = {}
+#: Pixels per marker bit cell (border cells included) that a downscaled search must keep.
+MIN_CELL_PX = 4.0
+#: Images whose long side reaches this many pixels get the cheap pass at half resolution.
+HALF_SIZE_FROM_PX = 1000
+#: A marker should be seen when its predicted corners are this far inside the image (px);
+#: OpenCV's ``minDistanceToBorder`` default is 3.
+BORDER_PX = 4.0
+#: Search window around a predicted marker: this many marker sides plus SEARCH_PAD_PX.
+SEARCH_PAD_SIDES = 1.0
+SEARCH_PAD_PX = 12
+#: Largest downscaling factor of the searches.
+MAX_FACTOR = 4
 
 
-def _detector(board: Board):
+@dataclass(frozen=True)
+class _Geometry:
+    """A board's marker layout in OpenCV's board frame (metres)."""
+
+    board: object            # cv2.aruco.CharucoBoard
+    markers_m: np.ndarray    # (M, 4, 2) marker corners, clockwise from top-left
+    ids: np.ndarray          # (M,) marker ids, row order of markers_m
+    cells: int               # bit cells across a marker, border included
+
+
+@functools.cache
+def _geometry(cols: int, rows: int, spacing_m: float, marker_m: float, dictionary: str) -> _Geometry:
     from camchar.synth.patterns import charuco_board
 
-    key = (board.cols, board.rows, board.spacing_m, board.marker_size, board.dictionary)
-    if key not in _DETECTORS:
-        cb = charuco_board(board)
-        params = cv2.aruco.CharucoParameters()
-        dparams = cv2.aruco.DetectorParameters()
-        dparams.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-        _DETECTORS[key] = cv2.aruco.CharucoDetector(cb, params, dparams)
-    return _DETECTORS[key]
+    cb = charuco_board(Board("charuco", cols, rows, spacing_m, marker_size_m=marker_m, dictionary=dictionary))
+    return _Geometry(cb, np.asarray(cb.getObjPoints(), np.float32)[:, :, :2], np.asarray(cb.getIds()).ravel(),
+                     cb.getDictionary().markerSize + 2)
+
+
+def _geo(board: Board) -> _Geometry:
+    return _geometry(board.cols, board.rows, float(board.spacing_m), float(board.marker_size), board.dictionary)
+
+
+def _downscale(gray: np.ndarray, f: int) -> np.ndarray:
+    """Area average over ``f x f`` blocks (trailing rows/columns that do not fill one dropped)."""
+    if f == 1:
+        return gray
+    h, w = gray.shape[0] // f, gray.shape[1] // f
+    return cv2.resize(gray[:h * f, :w * f], (w, h), interpolation=cv2.INTER_AREA)
+
+
+def _aruco(image: np.ndarray, geo: _Geometry, f: int, offset=(0, 0), **params) -> dict[int, np.ndarray]:
+    """Markers of the board in ``image`` (a crop at ``offset`` of the full image, downscaled by
+    ``f``) by ``ArucoDetector.detectMarkers`` with ``params``, as ``{id: (4, 2) full-resolution
+    pixels}``."""
+    p = cv2.aruco.DetectorParameters()
+    for k, v in params.items():
+        setattr(p, k, v)
+    corners, ids, _ = cv2.aruco.ArucoDetector(geo.board.getDictionary(), p).detectMarkers(image)
+    if ids is None or not len(ids):
+        return {}
+    known = set(geo.ids.tolist())
+    off = np.asarray(offset, np.float64)
+    return {int(i): (c.reshape(4, 2).astype(np.float64) + 0.5) * f - 0.5 + off
+            for i, c in zip(ids.ravel(), corners) if int(i) in known}
+
+
+def _sides(quads: np.ndarray) -> np.ndarray:
+    """(K, 4) side lengths of (K, 4, 2) quadrilaterals."""
+    return np.linalg.norm(quads - np.roll(quads, 1, axis=1), axis=2)
+
+
+def _homography(geo: _Geometry, markers: dict) -> np.ndarray | None:
+    """Board metres -> pixels from the markers' corners (RANSAC against a misread marker)."""
+    if not markers:
+        return None
+    rows = [int(np.flatnonzero(geo.ids == i)[0]) for i in markers]
+    src = geo.markers_m[rows].reshape(-1, 2)
+    quads = np.stack(list(markers.values()))
+    side = float(np.median(_sides(quads)))
+    H, _ = cv2.findHomography(src, quads.reshape(-1, 2).astype(np.float32),
+                              cv2.RANSAC if len(markers) > 2 else 0, max(3.0, 0.1 * side))
+    return H
+
+
+@dataclass
+class _Prediction:
+    """Where the homography puts the board's markers."""
+
+    quads: np.ndarray        # (M, 4, 2) predicted marker corners (px), rows of _Geometry.markers_m
+    expected: np.ndarray     # (M,) bool: all four corners inside the image
+    side_px: tuple           # (smallest, largest) side of the expected and the seen markers (px)
+
+
+def _predict(geo: _Geometry, H: np.ndarray, size: tuple[int, int], seen: dict) -> _Prediction:
+    w, h = size
+    quads = cv2.perspectiveTransform(geo.markers_m.reshape(1, -1, 2), H).reshape(-1, 4, 2).astype(np.float64)
+    inside = np.all((quads[:, :, 0] >= BORDER_PX) & (quads[:, :, 0] <= w - 1 - BORDER_PX)
+                    & (quads[:, :, 1] >= BORDER_PX) & (quads[:, :, 1] <= h - 1 - BORDER_PX), axis=1)
+    sides = np.concatenate([_sides(quads[inside]).ravel(), _sides(np.stack(list(seen.values()))).ravel()])
+    return _Prediction(quads, inside, (float(sides.min()), float(sides.max())))
+
+
+def _boxes(pred: _Prediction, rows: np.ndarray, size: tuple[int, int]) -> list[tuple[int, int, int, int]]:
+    """Search windows ``(x0, y0, x1, y1)`` around the predicted markers ``rows``: each marker's
+    box grown by :data:`SEARCH_PAD_SIDES` of its side plus :data:`SEARCH_PAD_PX` (room for the
+    prediction's error and the widest threshold window); one window around all of them when
+    theirs add up to more."""
+    q = pred.quads[rows]
+    pad = SEARCH_PAD_SIDES * _sides(q).max(1) + SEARCH_PAD_PX
+    lo = np.maximum(np.floor(q.min(1) - pad[:, None]), 0).astype(int)
+    hi = np.minimum(np.ceil(q.max(1) + pad[:, None]) + 1, size).astype(int)
+    ulo, uhi = lo.min(0), hi.max(0)
+    if np.prod(np.maximum(hi - lo, 0), axis=1).sum() >= np.prod(uhi - ulo):
+        lo, hi = ulo[None], uhi[None]
+    return [(int(a[0]), int(a[1]), int(b[0]), int(b[1])) for a, b in zip(lo, hi) if np.all(b - a >= 16)]
+
+
+def _search(gray: np.ndarray, geo: _Geometry, box: tuple, f: int, side_px: tuple) -> dict:
+    """OpenCV's default marker detection in ``box``, downscaled by ``f``, with the perimeter
+    limits at half the smallest and twice the largest predicted marker."""
+    x0, y0, x1, y1 = box
+    crop = _downscale(gray[y0:y1, x0:x1], f)
+    longest = max(crop.shape)
+    lo, hi = side_px
+    return _aruco(crop, geo, f, (x0, y0), minMarkerPerimeterRate=0.5 * 4 * lo / f / longest,
+                  maxMarkerPerimeterRate=min(4.0, 2.0 * 4 * hi / f / longest))
+
+
+def _search_missing(gray: np.ndarray, geo: _Geometry, pred: _Prediction, found: dict, f: int) -> dict:
+    """Markers expected by the prediction but not in ``found``, searched around their predicted places."""
+    rows = np.flatnonzero(pred.expected & ~np.isin(geo.ids, list(found)))
+    out: dict = {}
+    for box in _boxes(pred, rows, (gray.shape[1], gray.shape[0])) if len(rows) else []:
+        out.update(_search(gray, geo, box, f, pred.side_px))
+    return out
+
+
+def find_markers(gray: np.ndarray, board: Board) -> tuple[dict, dict]:
+    """The board's ArUco markers in a grey image, searched where the board is (module docstring).
+
+    Parameters
+    ----------
+    gray : (H, W) uint8 ndarray
+    board : Board
+        ``pattern="charuco"``.
+
+    Returns
+    -------
+    markers : dict
+        ``{marker id: (4, 2) ndarray}`` full-resolution pixel corners (unrefined), OpenCV's order.
+    meta : dict
+        ``path`` (``"cheap pass"``, ``"searched"``, ``"searched, downscaled"`` or
+        ``"full frame"``), ``scale`` (the cheap pass's downscaling factor), ``expected``
+        (markers that should be seen, by the homography; 0 without one) and ``searched``
+        (markers searched for after the first pass).
+
+    References
+    ----------
+    - Romero-Ramirez, F. J. et al. (2018). Image and Vision Computing 76, 38-47.
+
+    Examples
+    --------
+    >>> from camchar.synth.patterns import charuco_board
+    >>> b = Board("charuco", 4, 3, 0.02, marker_size_m=0.014)
+    >>> img = charuco_board(b).generateImage((500, 400), marginSize=40)
+    >>> markers, meta = find_markers(img, b)
+    >>> len(markers), meta["path"]
+    (10, 'cheap pass')
+    """
+    geo = _geo(board)
+    size = (gray.shape[1], gray.shape[0])
+    f0 = 2 if max(size) >= HALF_SIZE_FROM_PX else 1
+    found = _aruco(_downscale(gray, f0), geo, f0, adaptiveThreshWinSizeMin=3, adaptiveThreshWinSizeMax=3)
+    path = "cheap pass"
+    if not found:
+        found, f0, path = _aruco(gray, geo, 1), 1, "full frame"
+    H = _homography(geo, found)
+    if H is None:
+        return found, {"path": path, "scale": f0, "expected": 0, "searched": 0}
+    pred = _predict(geo, H, size, found)
+    missing = int((pred.expected & ~np.isin(geo.ids, list(found))).sum())
+    if missing:
+        f = int(np.clip(pred.side_px[0] // (MIN_CELL_PX * geo.cells), 1, MAX_FACTOR))
+        found.update(_search_missing(gray, geo, pred, found, f))
+        if f > 1:
+            found.update(_search_missing(gray, geo, pred, found, 1))
+        if path != "full frame":
+            path = "searched, downscaled" if f > 1 else "searched"
+    return found, {"path": path, "scale": f0, "expected": int(pred.expected.sum()), "searched": missing}
+
+
+@functools.cache
+def _interpolator(cols: int, rows: int, spacing_m: float, marker_m: float, dictionary: str):
+    return cv2.aruco.CharucoDetector(_geometry(cols, rows, spacing_m, marker_m, dictionary).board)
+
+
+def _refine_marker_corners(gray: np.ndarray, quads: np.ndarray, cells: int) -> np.ndarray:
+    """``cv2.cornerSubPix`` of (K, 4, 2) marker corners at full resolution, as OpenCV's
+    ``CORNER_REFINE_SUBPIX`` does it: half-window ``0.3`` bit cells (at most 5 px), 30
+    iterations or 0.1 px. The ChArUco corners are interpolated from these, and their own
+    ``cornerSubPix`` can settle on a marker's edge when that start is a pixel off."""
+    out = quads.astype(np.float32).copy()
+    win = np.clip(np.rint(0.3 * _sides(quads).mean(1) / cells), 1, 5).astype(int)
+    crit = (cv2.TERM_CRITERIA_MAX_ITER | cv2.TERM_CRITERIA_EPS, 30, 0.1)
+    for w in np.unique(win):
+        pts = out[win == w].reshape(-1, 1, 2)
+        out[win == w] = cv2.cornerSubPix(gray, pts, (int(w), int(w)), (-1, -1), crit).reshape(-1, 4, 2)
+    return out
+
+
+def _charuco_corners(gray: np.ndarray, board: Board, markers: dict) -> tuple[np.ndarray, np.ndarray]:
+    """ChArUco ids and full-resolution corners interpolated from the markers, ``cornerSubPix``-ed."""
+    if not markers:
+        return np.zeros(0, int), np.zeros((0, 2))
+    det = _interpolator(board.cols, board.rows, float(board.spacing_m), float(board.marker_size), board.dictionary)
+    quads = _refine_marker_corners(gray, np.stack(list(markers.values())), _geo(board).cells)
+    mc = list(quads.reshape(-1, 1, 4, 2))
+    mi = np.array(list(markers), np.int32).reshape(-1, 1)
+    corners, ids, _, _ = det.detectBoard(gray, markerCorners=mc, markerIds=mi)
+    if ids is None or not len(ids):
+        return np.zeros(0, int), np.zeros((0, 2))
+    return ids.ravel().astype(int), corners.reshape(-1, 2).astype(float)
 
 
 def detect_charuco(image: np.ndarray, board: Board, min_corners: int = 6,
@@ -65,12 +298,14 @@ def detect_charuco(image: np.ndarray, board: Board, min_corners: int = 6,
     min_corners : int
     refine : {"symmetric", None}
         Point-symmetry refinement of the corners (window radius 0.18 squares, inside the
-        white margin around the markers, which are not symmetric).
+        white margin around the markers, which are not symmetric); None keeps OpenCV's
+        ``cornerSubPix`` corners.
 
     Returns
     -------
     detection : Detection
-        ``found`` (all corners), ``partial`` or ``not-found``; ids sorted.
+        ``found`` (all corners), ``partial`` or ``not-found``; ids sorted. ``meta``: the
+        marker search's ``path`` and ``scale`` (:func:`find_markers`), ``markers`` found.
 
     References
     ----------
@@ -78,14 +313,13 @@ def detect_charuco(image: np.ndarray, board: Board, min_corners: int = 6,
     """
     gray = to_gray(image)
     size = (gray.shape[1], gray.shape[0])
-    corners, ids, marker_corners, marker_ids = _detector(board).detectBoard(gray)
-    n_markers = 0 if marker_ids is None else len(marker_ids)
-    if ids is None or len(ids) < min_corners:
-        n = 0 if ids is None else len(ids)
-        return Detection("", "not-found", f"{n} ChArUco corners ({n_markers} markers) found, need {min_corners} "
-                         f"(check --cols/--rows/--dictionary)", image_size=size, meta={"markers": n_markers})
-    ids = ids.ravel().astype(int)
-    px = corners.reshape(-1, 2).astype(float)
+    markers, how = find_markers(gray, board)
+    ids, px = _charuco_corners(gray, board, markers)
+    meta = {"detector": "CharucoDetector", "markers": len(markers), "path": how["path"], "scale": how["scale"]}
+    if len(ids) < min_corners:
+        return Detection("", "not-found", f"{len(ids)} ChArUco corners ({len(markers)} markers) found, need "
+                         f"{min_corners} (check --cols/--rows/--dictionary)", image_size=size,
+                         meta={**meta, "corners": len(ids)})
     keep = ids < board.n_points
     order = np.argsort(ids[keep])
     ids, px = ids[keep][order], px[keep][order]
@@ -98,5 +332,4 @@ def detect_charuco(image: np.ndarray, board: Board, min_corners: int = 6,
     status = "found" if len(ids) == board.n_points else "partial"
     reason = "" if status == "found" else f"{len(ids)} of {board.n_points} corners"
     return Detection("", status, reason, image_size=size, ids=ids, pixels=px,
-                     object_points=board.object_points()[ids],
-                     meta={"detector": "CharucoDetector", "markers": n_markers, "refine": refine or "none"})
+                     object_points=board.object_points()[ids], meta={**meta, "refine": refine or "none"})
