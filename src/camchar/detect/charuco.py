@@ -13,14 +13,19 @@ all of the cost, and it grows with the area searched and the clutter in it. So:
 1. A cheap pass: the image area-averaged to half size (when its long side reaches
    :data:`HALF_SIZE_FROM_PX`), one threshold window (3 px). Nothing found: OpenCV's default
    detection on the whole frame at full resolution (``"full frame"``).
-2. The markers found give a homography of the board (board metres -> pixels), hence which
-   markers should be seen (all four corners inside the image), where, and how large.
-3. Each marker that should be seen but was not is searched for with OpenCV's default
-   detection in a window around its predicted place (one window around all of them when
-   those overlap), with the marker perimeter limits narrowed to the predicted sizes
+2. Each marker not found yet is predicted from its nearest found markers on the board (their
+   own homographies, board metres -> pixels: local, so a fisheye's distortion does not throw
+   the prediction far off). The ones predicted inside the image are searched for with
+   OpenCV's default detection in a window around their predicted place (one window around all
+   of them when those overlap), the marker perimeter limits narrowed to the predicted sizes
    (``"searched"``). The windows are area-averaged by an integer factor when the smallest
    marker keeps :data:`MIN_CELL_PX` pixels per bit cell (``"searched, downscaled"``); what
    that misses is searched for again at full resolution.
+3. Markers found make closer predictions for the rest: step 2 repeats (at most
+   :data:`MAX_ROUNDS` times) while some missing marker has a nearer found neighbour than at
+   its last search.
+
+So the full image is searched at full resolution only when the cheap pass finds nothing.
 
 Marker corners found at a factor ``f`` go to full-resolution pixels by the area-averaging
 geometry ``(c + 0.5) f - 0.5`` (a downscaled pixel's centre is the centre of the ``f x f``
@@ -77,8 +82,15 @@ BORDER_PX = 4.0
 #: Search window around a predicted marker: this many marker sides plus SEARCH_PAD_PX.
 SEARCH_PAD_SIDES = 1.0
 SEARCH_PAD_PX = 12
+#: A predicted marker is searched for when it is inside the image but for this many of its
+#: sides (the prediction's error), less BORDER_PX.
+SEARCH_BORDER_SIDES = 0.25
 #: Largest downscaling factor of the searches.
 MAX_FACTOR = 4
+#: Found markers a missing marker's position is predicted from (the nearest on the board).
+NEAREST_MARKERS = 4
+#: Search rounds at most: each predicts again from what the rounds before found.
+MAX_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -89,6 +101,7 @@ class _Geometry:
     markers_m: np.ndarray    # (M, 4, 2) marker corners, clockwise from top-left
     ids: np.ndarray          # (M,) marker ids, row order of markers_m
     cells: int               # bit cells across a marker, border included
+    centres_m: np.ndarray    # (M, 2) marker centres
 
 
 @functools.cache
@@ -96,8 +109,9 @@ def _geometry(cols: int, rows: int, spacing_m: float, marker_m: float, dictionar
     from camchar.synth.patterns import charuco_board
 
     cb = charuco_board(Board("charuco", cols, rows, spacing_m, marker_size_m=marker_m, dictionary=dictionary))
-    return _Geometry(cb, np.asarray(cb.getObjPoints(), np.float32)[:, :, :2], np.asarray(cb.getIds()).ravel(),
-                     cb.getDictionary().markerSize + 2)
+    markers = np.ascontiguousarray(np.asarray(cb.getObjPoints(), np.float32)[:, :, :2])
+    return _Geometry(cb, markers, np.asarray(cb.getIds()).ravel(), cb.getDictionary().markerSize + 2,
+                     markers.mean(axis=1).astype(np.float64))
 
 
 def _geo(board: Board) -> _Geometry:
@@ -133,70 +147,87 @@ def _sides(quads: np.ndarray) -> np.ndarray:
     return np.linalg.norm(quads - np.roll(quads, 1, axis=1), axis=2)
 
 
-def _homography(geo: _Geometry, markers: dict) -> np.ndarray | None:
-    """Board metres -> pixels from the markers' corners (RANSAC against a misread marker)."""
-    if not markers:
-        return None
-    rows = [int(np.flatnonzero(geo.ids == i)[0]) for i in markers]
-    src = geo.markers_m[rows].reshape(-1, 2)
-    quads = np.stack(list(markers.values()))
-    side = float(np.median(_sides(quads)))
-    H, _ = cv2.findHomography(src, quads.reshape(-1, 2).astype(np.float32),
-                              cv2.RANSAC if len(markers) > 2 else 0, max(3.0, 0.1 * side))
-    return H
+def _predict(geo: _Geometry, found: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where each marker not in ``found`` should be: the mean of its projections by the
+    homographies of its nearest found markers on the board (each from that marker's own four
+    corners; those within 1.5 times the nearest one's distance, at most
+    :data:`NEAREST_MARKERS`). Local, so lens distortion does not throw it far off.
+
+    Returns
+    -------
+    rows : (K,) int
+        Rows of :class:`_Geometry` not found.
+    quads : (K, 4, 2) ndarray
+        Their predicted corners (px).
+    reach_m : (K,) ndarray
+        Board distance to the nearest found marker (what a later, closer find improves).
+    """
+    have = np.isin(geo.ids, list(found))
+    rows, known = np.flatnonzero(~have), np.flatnonzero(have)
+    if not len(rows) or not len(known):
+        return rows[:0], np.zeros((0, 4, 2)), np.zeros(0)
+    Hs = np.stack([cv2.getPerspectiveTransform(geo.markers_m[j], found[int(geo.ids[j])].astype(np.float32))
+                   for j in known])
+    d = np.linalg.norm(geo.centres_m[rows][:, None] - geo.centres_m[known][None], axis=2)
+    order = np.argsort(d, axis=1, kind="stable")[:, :NEAREST_MARKERS]
+    dn = np.take_along_axis(d, order, axis=1)
+    use = dn <= 1.5 * dn[:, :1] + 1e-9                                   # (K, n)
+    pts = np.concatenate([geo.markers_m[rows], np.ones((len(rows), 4, 1), np.float32)], axis=2)
+    proj = np.einsum("knij,kmj->knmi", Hs[order], pts.astype(np.float64))  # (K, n, 4, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = proj[..., :2] / proj[..., 2:]
+        quads = (xy * use[:, :, None, None]).sum(1) / use.sum(1)[:, None, None]
+    return rows, quads, dn[:, 0]
 
 
-@dataclass
-class _Prediction:
-    """Where the homography puts the board's markers."""
-
-    quads: np.ndarray        # (M, 4, 2) predicted marker corners (px), rows of _Geometry.markers_m
-    expected: np.ndarray     # (M,) bool: all four corners inside the image
-    side_px: tuple           # (smallest, largest) side of the expected and the seen markers (px)
-
-
-def _predict(geo: _Geometry, H: np.ndarray, size: tuple[int, int], seen: dict) -> _Prediction:
+def _inside(quads: np.ndarray, size: tuple[int, int], border_px: np.ndarray | float) -> np.ndarray:
+    """(K,) bool: all four corners of each (K, 4, 2) quad at least ``border_px`` inside the image."""
     w, h = size
-    quads = cv2.perspectiveTransform(geo.markers_m.reshape(1, -1, 2), H).reshape(-1, 4, 2).astype(np.float64)
-    inside = np.all((quads[:, :, 0] >= BORDER_PX) & (quads[:, :, 0] <= w - 1 - BORDER_PX)
-                    & (quads[:, :, 1] >= BORDER_PX) & (quads[:, :, 1] <= h - 1 - BORDER_PX), axis=1)
-    sides = np.concatenate([_sides(quads[inside]).ravel(), _sides(np.stack(list(seen.values()))).ravel()])
-    return _Prediction(quads, inside, (float(sides.min()), float(sides.max())))
+    b = np.broadcast_to(np.asarray(border_px, float), (len(quads),))[:, None]
+    with np.errstate(invalid="ignore"):
+        return np.all((quads[:, :, 0] >= b) & (quads[:, :, 0] <= w - 1 - b)
+                      & (quads[:, :, 1] >= b) & (quads[:, :, 1] <= h - 1 - b), axis=1)
 
 
-def _boxes(pred: _Prediction, rows: np.ndarray, size: tuple[int, int]) -> list[tuple[int, int, int, int]]:
-    """Search windows ``(x0, y0, x1, y1)`` around the predicted markers ``rows``: each marker's
-    box grown by :data:`SEARCH_PAD_SIDES` of its side plus :data:`SEARCH_PAD_PX` (room for the
-    prediction's error and the widest threshold window); one window around all of them when
-    theirs add up to more."""
-    q = pred.quads[rows]
-    pad = SEARCH_PAD_SIDES * _sides(q).max(1) + SEARCH_PAD_PX
-    lo = np.maximum(np.floor(q.min(1) - pad[:, None]), 0).astype(int)
-    hi = np.minimum(np.ceil(q.max(1) + pad[:, None]) + 1, size).astype(int)
+def _boxes(quads: np.ndarray, size: tuple[int, int]) -> list[tuple[tuple[int, int, int, int], float, float]]:
+    """Search windows ``((x0, y0, x1, y1), smallest side, largest side)`` around predicted
+    markers: each box grown by :data:`SEARCH_PAD_SIDES` of the marker's side plus
+    :data:`SEARCH_PAD_PX` (room for the prediction's error and the widest threshold window);
+    one window around all of them when theirs add up to more."""
+    sides = _sides(quads)
+    pad = SEARCH_PAD_SIDES * sides.max(1) + SEARCH_PAD_PX
+    lo = np.maximum(np.floor(quads.min(1) - pad[:, None]), 0).astype(int)
+    hi = np.minimum(np.ceil(quads.max(1) + pad[:, None]) + 1, size).astype(int)
     ulo, uhi = lo.min(0), hi.max(0)
     if np.prod(np.maximum(hi - lo, 0), axis=1).sum() >= np.prod(uhi - ulo):
-        lo, hi = ulo[None], uhi[None]
-    return [(int(a[0]), int(a[1]), int(b[0]), int(b[1])) for a, b in zip(lo, hi) if np.all(b - a >= 16)]
+        return [((int(ulo[0]), int(ulo[1]), int(uhi[0]), int(uhi[1])), float(sides.min()), float(sides.max()))]
+    return [((int(a[0]), int(a[1]), int(b[0]), int(b[1])), float(s.min()), float(s.max()))
+            for a, b, s in zip(lo, hi, sides)]
 
 
-def _search(gray: np.ndarray, geo: _Geometry, box: tuple, f: int, side_px: tuple) -> dict:
+def _search(gray: np.ndarray, geo: _Geometry, box: tuple, f: int, side_px: tuple[float, float]) -> dict:
     """OpenCV's default marker detection in ``box``, downscaled by ``f``, with the perimeter
     limits at half the smallest and twice the largest predicted marker."""
     x0, y0, x1, y1 = box
     crop = _downscale(gray[y0:y1, x0:x1], f)
+    if min(crop.shape) < 16:
+        return {}
     longest = max(crop.shape)
     lo, hi = side_px
     return _aruco(crop, geo, f, (x0, y0), minMarkerPerimeterRate=0.5 * 4 * lo / f / longest,
                   maxMarkerPerimeterRate=min(4.0, 2.0 * 4 * hi / f / longest))
 
 
-def _search_missing(gray: np.ndarray, geo: _Geometry, pred: _Prediction, found: dict, f: int) -> dict:
-    """Markers expected by the prediction but not in ``found``, searched around their predicted places."""
-    rows = np.flatnonzero(pred.expected & ~np.isin(geo.ids, list(found)))
+def _search_round(gray: np.ndarray, geo: _Geometry, quads: np.ndarray, f: int | None = None) -> tuple[dict, int]:
+    """Markers found around the predicted ``quads``, downscaled by ``f`` (default: the largest
+    integer factor that keeps :data:`MIN_CELL_PX` per bit cell of the smallest). Returns the
+    markers and the factor."""
+    if f is None:
+        f = int(np.clip(_sides(quads).min() // (MIN_CELL_PX * geo.cells), 1, MAX_FACTOR))
     out: dict = {}
-    for box in _boxes(pred, rows, (gray.shape[1], gray.shape[0])) if len(rows) else []:
-        out.update(_search(gray, geo, box, f, pred.side_px))
-    return out
+    for box, lo, hi in _boxes(quads, (gray.shape[1], gray.shape[0])):
+        out.update(_search(gray, geo, box, f, (lo, hi)))
+    return out, f
 
 
 def find_markers(gray: np.ndarray, board: Board) -> tuple[dict, dict]:
@@ -214,9 +245,8 @@ def find_markers(gray: np.ndarray, board: Board) -> tuple[dict, dict]:
         ``{marker id: (4, 2) ndarray}`` full-resolution pixel corners (unrefined), OpenCV's order.
     meta : dict
         ``path`` (``"cheap pass"``, ``"searched"``, ``"searched, downscaled"`` or
-        ``"full frame"``), ``scale`` (the cheap pass's downscaling factor), ``expected``
-        (markers that should be seen, by the homography; 0 without one) and ``searched``
-        (markers searched for after the first pass).
+        ``"full frame"``), ``scale`` (the first pass's downscaling factor) and ``searched``
+        (marker searches after the first pass).
 
     References
     ----------
@@ -238,19 +268,26 @@ def find_markers(gray: np.ndarray, board: Board) -> tuple[dict, dict]:
     path = "cheap pass"
     if not found:
         found, f0, path = _aruco(gray, geo, 1), 1, "full frame"
-    H = _homography(geo, found)
-    if H is None:
-        return found, {"path": path, "scale": f0, "expected": 0, "searched": 0}
-    pred = _predict(geo, H, size, found)
-    missing = int((pred.expected & ~np.isin(geo.ids, list(found))).sum())
-    if missing:
-        f = int(np.clip(pred.side_px[0] // (MIN_CELL_PX * geo.cells), 1, MAX_FACTOR))
-        found.update(_search_missing(gray, geo, pred, found, f))
+    searched: dict[int, float] = {}  # row -> reach of the prediction it was last searched with
+    scales = []
+    for _ in range(MAX_ROUNDS):
+        rows, quads, reach = _predict(geo, found)
+        tol = SEARCH_BORDER_SIDES * _sides(np.nan_to_num(quads)).max(1) if len(rows) else 0.0
+        want = _inside(quads, size, BORDER_PX - tol) & np.array(
+            [reach[k] < searched.get(int(r), np.inf) - 1e-9 for k, r in enumerate(rows)], bool)
+        if not want.any():
+            break
+        new, f = _search_round(gray, geo, quads[want])
+        scales.append(f)
+        searched.update({int(r): float(reach[k]) for k, r in zip(np.flatnonzero(want), rows[want])})
         if f > 1:
-            found.update(_search_missing(gray, geo, pred, found, 1))
-        if path != "full frame":
-            path = "searched, downscaled" if f > 1 else "searched"
-    return found, {"path": path, "scale": f0, "expected": int(pred.expected.sum()), "searched": missing}
+            again = want & ~np.isin(geo.ids[rows], list(new))
+            if again.any():
+                new.update(_search_round(gray, geo, quads[again], 1)[0])
+        found.update(new)
+    if scales and path != "full frame":
+        path = "searched, downscaled" if max(scales) > 1 else "searched"
+    return found, {"path": path, "scale": f0, "searched": len(searched)}
 
 
 @functools.cache
