@@ -147,6 +147,25 @@ def _sides(quads: np.ndarray) -> np.ndarray:
     return np.linalg.norm(quads - np.roll(quads, 1, axis=1), axis=2)
 
 
+def _homographies(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """(K, 3, 3) homographies taking each (K, 4, 2) ``src`` quad exactly onto ``dst`` (the
+    8 x 8 linear system of ``cv2.getPerspectiveTransform``, solved for all K at once)."""
+    k = len(src)
+    x, y = src[..., 0], src[..., 1]
+    u, v = dst[..., 0], dst[..., 1]
+    one, zero = np.ones_like(x), np.zeros_like(x)
+    a = np.empty((k, 8, 8))
+    a[:, 0::2] = np.stack([x, y, one, zero, zero, zero, -x * u, -y * u], axis=2)
+    a[:, 1::2] = np.stack([zero, zero, zero, x, y, one, -x * v, -y * v], axis=2)
+    b = np.empty((k, 8))
+    b[:, 0::2], b[:, 1::2] = u, v
+    try:
+        h = np.linalg.solve(a, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # a degenerate quad: least squares (its prediction is poor, not fatal)
+        h = (np.linalg.pinv(a) @ b[..., None])[..., 0]
+    return np.concatenate([h, np.ones((k, 1))], axis=1).reshape(k, 3, 3)
+
+
 def _predict(geo: _Geometry, found: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where each marker not in ``found`` should be: the mean of its projections by the
     homographies of its nearest found markers on the board (each from that marker's own four
@@ -166,8 +185,7 @@ def _predict(geo: _Geometry, found: dict) -> tuple[np.ndarray, np.ndarray, np.nd
     rows, known = np.flatnonzero(~have), np.flatnonzero(have)
     if not len(rows) or not len(known):
         return rows[:0], np.zeros((0, 4, 2)), np.zeros(0)
-    Hs = np.stack([cv2.getPerspectiveTransform(geo.markers_m[j], found[int(geo.ids[j])].astype(np.float32))
-                   for j in known])
+    Hs = _homographies(geo.markers_m[known].astype(np.float64), np.stack([found[int(i)] for i in geo.ids[known]]))
     d = np.linalg.norm(geo.centres_m[rows][:, None] - geo.centres_m[known][None], axis=2)
     order = np.argsort(d, axis=1, kind="stable")[:, :NEAREST_MARKERS]
     dn = np.take_along_axis(d, order, axis=1)
@@ -189,15 +207,21 @@ def _inside(quads: np.ndarray, size: tuple[int, int], border_px: np.ndarray | fl
                       & (quads[:, :, 1] >= b) & (quads[:, :, 1] <= h - 1 - b), axis=1)
 
 
-def _boxes(quads: np.ndarray, size: tuple[int, int]) -> list[tuple[tuple[int, int, int, int], float, float]]:
-    """Search windows ``((x0, y0, x1, y1), smallest side, largest side)`` around predicted
-    markers: each box grown by :data:`SEARCH_PAD_SIDES` of the marker's side plus
-    :data:`SEARCH_PAD_PX` (room for the prediction's error and the widest threshold window);
-    one window around all of them when theirs add up to more."""
+def _marker_boxes(quads: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each predicted marker's box, grown by :data:`SEARCH_PAD_SIDES` of its side plus
+    :data:`SEARCH_PAD_PX` (room for the prediction's error and the widest threshold window)
+    and clipped to the image: corners ``lo``, ``hi`` (K, 2) and sides (K, 4)."""
     sides = _sides(quads)
     pad = SEARCH_PAD_SIDES * sides.max(1) + SEARCH_PAD_PX
     lo = np.maximum(np.floor(quads.min(1) - pad[:, None]), 0).astype(int)
     hi = np.minimum(np.ceil(quads.max(1) + pad[:, None]) + 1, size).astype(int)
+    return lo, hi, sides
+
+
+def _boxes(quads: np.ndarray, size: tuple[int, int]) -> list[tuple[tuple[int, int, int, int], float, float]]:
+    """Search windows ``((x0, y0, x1, y1), smallest side, largest side)`` around predicted
+    markers (:func:`_marker_boxes`); one window around all of them when theirs add up to more."""
+    lo, hi, sides = _marker_boxes(quads, size)
     ulo, uhi = lo.min(0), hi.max(0)
     if np.prod(np.maximum(hi - lo, 0), axis=1).sum() >= np.prod(uhi - ulo):
         return [((int(ulo[0]), int(ulo[1]), int(uhi[0]), int(uhi[1])), float(sides.min()), float(sides.max()))]
@@ -205,20 +229,39 @@ def _boxes(quads: np.ndarray, size: tuple[int, int]) -> list[tuple[tuple[int, in
             for a, b, s in zip(lo, hi, sides)]
 
 
-def _search(gray: np.ndarray, geo: _Geometry, box: tuple, f: int, side_px: tuple[float, float]) -> dict:
+def _covered(quads: np.ndarray, size: tuple[int, int], done: list) -> np.ndarray:
+    """(K,) bool: the marker's box lies inside a window already searched at full resolution
+    whose perimeter limits admit its predicted sides (searching it again would see the same)."""
+    lo, hi, sides = _marker_boxes(quads, size)
+    out = np.zeros(len(quads), bool)
+    for (x0, y0, x1, y1), smin, smax in done:
+        out |= ((lo[:, 0] >= x0) & (lo[:, 1] >= y0) & (hi[:, 0] <= x1) & (hi[:, 1] <= y1)
+                & (sides.min(1) >= smin) & (sides.max(1) <= smax))
+    return out
+
+
+def _search(gray: np.ndarray, geo: _Geometry, box: tuple, f: int, side_px: tuple[float, float],
+            done: list | None = None) -> dict:
     """OpenCV's default marker detection in ``box``, downscaled by ``f``, with the perimeter
-    limits at half the smallest and twice the largest predicted marker."""
+    limits at half the smallest and twice the largest predicted marker side (within OpenCV's
+    defaults for the whole image); a full-resolution search is noted in ``done`` as
+    ``(box, smallest, largest side admitted)``."""
     x0, y0, x1, y1 = box
     crop = _downscale(gray[y0:y1, x0:x1], f)
     if min(crop.shape) < 16:
         return {}
-    longest = max(crop.shape)
-    lo, hi = side_px
-    return _aruco(crop, geo, f, (x0, y0), minMarkerPerimeterRate=0.5 * 4 * lo / f / longest,
-                  maxMarkerPerimeterRate=min(4.0, 2.0 * 4 * hi / f / longest))
+    # perimeter limits (full-resolution px), never wider than OpenCV's defaults on the whole image
+    p, frame = cv2.aruco.DetectorParameters(), max(gray.shape)
+    lo = max(0.5 * 4 * side_px[0], p.minMarkerPerimeterRate * frame)
+    hi = min(2.0 * 4 * side_px[1], p.maxMarkerPerimeterRate * frame)
+    if done is not None and f == 1:
+        done.append((box, lo / 4, hi / 4))
+    longest = f * max(crop.shape)
+    return _aruco(crop, geo, f, (x0, y0), minMarkerPerimeterRate=lo / longest, maxMarkerPerimeterRate=hi / longest)
 
 
-def _search_round(gray: np.ndarray, geo: _Geometry, quads: np.ndarray, f: int | None = None) -> tuple[dict, int]:
+def _search_round(gray: np.ndarray, geo: _Geometry, quads: np.ndarray, f: int | None = None,
+                  done: list | None = None) -> tuple[dict, int]:
     """Markers found around the predicted ``quads``, downscaled by ``f`` (default: the largest
     integer factor that keeps :data:`MIN_CELL_PX` per bit cell of the smallest). Returns the
     markers and the factor."""
@@ -226,7 +269,7 @@ def _search_round(gray: np.ndarray, geo: _Geometry, quads: np.ndarray, f: int | 
         f = int(np.clip(_sides(quads).min() // (MIN_CELL_PX * geo.cells), 1, MAX_FACTOR))
     out: dict = {}
     for box, lo, hi in _boxes(quads, (gray.shape[1], gray.shape[0])):
-        out.update(_search(gray, geo, box, f, (lo, hi)))
+        out.update(_search(gray, geo, box, f, (lo, hi), done))
     return out, f
 
 
@@ -265,9 +308,11 @@ def find_markers(gray: np.ndarray, board: Board) -> tuple[dict, dict]:
     size = (gray.shape[1], gray.shape[0])
     f0 = 2 if max(size) >= HALF_SIZE_FROM_PX else 1
     found = _aruco(_downscale(gray, f0), geo, f0, adaptiveThreshWinSizeMin=3, adaptiveThreshWinSizeMax=3)
-    path = "cheap pass"
+    path, done = "cheap pass", []  # done: full-resolution windows searched (see _covered)
     if not found:
         found, f0, path = _aruco(gray, geo, 1), 1, "full frame"
+        p = cv2.aruco.DetectorParameters()
+        done.append(((0, 0) + size, p.minMarkerPerimeterRate * max(size) / 4, p.maxMarkerPerimeterRate * max(size) / 4))
     searched: dict[int, float] = {}  # row -> reach of the prediction it was last searched with
     scales = []
     for _ in range(MAX_ROUNDS):
@@ -275,15 +320,17 @@ def find_markers(gray: np.ndarray, board: Board) -> tuple[dict, dict]:
         tol = SEARCH_BORDER_SIDES * _sides(np.nan_to_num(quads)).max(1) if len(rows) else 0.0
         want = _inside(quads, size, BORDER_PX - tol) & np.array(
             [reach[k] < searched.get(int(r), np.inf) - 1e-9 for k, r in enumerate(rows)], bool)
+        searched.update({int(r): float(reach[k]) for k, r in zip(np.flatnonzero(want), rows[want])})
+        if want.any():
+            want[want] = ~_covered(quads[want], size, done)
         if not want.any():
             break
-        new, f = _search_round(gray, geo, quads[want])
+        new, f = _search_round(gray, geo, quads[want], done=done)
         scales.append(f)
-        searched.update({int(r): float(reach[k]) for k, r in zip(np.flatnonzero(want), rows[want])})
         if f > 1:
             again = want & ~np.isin(geo.ids[rows], list(new))
             if again.any():
-                new.update(_search_round(gray, geo, quads[again], 1)[0])
+                new.update(_search_round(gray, geo, quads[again], 1, done)[0])
         found.update(new)
     if scales and path != "full frame":
         path = "searched, downscaled" if max(scales) > 1 else "searched"
