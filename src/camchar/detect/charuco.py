@@ -194,7 +194,7 @@ def _predict(geo: _Geometry, found: dict) -> tuple[np.ndarray, np.ndarray, np.nd
     proj = np.einsum("knij,kmj->knmi", Hs[order], pts.astype(np.float64))  # (K, n, 4, 3)
     with np.errstate(divide="ignore", invalid="ignore"):
         xy = proj[..., :2] / proj[..., 2:]
-        quads = (xy * use[:, :, None, None]).sum(1) / use.sum(1)[:, None, None]
+        quads = np.where(use[:, :, None, None], xy, 0.0).sum(1) / use.sum(1)[:, None, None]
     return rows, quads, dn[:, 0]
 
 
