@@ -204,6 +204,7 @@ def bench_charuco_set(s: RealSet, rounds: int = ROUNDS) -> dict:
     t_pl = np.full(len(imgs), np.inf)
     t_cc = np.full(len(imgs), np.inf)
     n_pl, n_cc, how = [0] * len(imgs), [0] * len(imgs), [""] * len(imgs)
+    _plain_charuco(imgs[0], plain), _camchar_charuco(imgs[0], s.board)  # imports and caches, untimed
     for _ in range(rounds):
         for i, g in enumerate(imgs):
             dt, n_pl[i] = _cpu(_plain_charuco, g, plain)
