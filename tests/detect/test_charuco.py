@@ -43,20 +43,20 @@ def large_markers():
 
 
 def test_large_markers_kept_from_the_half_size_pass(large_markers, monkeypatch):
-    half, full = [], []
+    half, errs = [], []
     for img, truth in large_markers:
         det = detect_charuco(img, LARGE)
         assert det.status == "found" and det.meta["path"] == "cheap pass" and det.meta["scale"] == 2
-        half.append(np.linalg.norm(det.pixels - truth["pixels"][det.ids], axis=1))
+        half.append(det.pixels)
+        errs.append(np.linalg.norm(det.pixels - truth["pixels"][det.ids], axis=1))
+    e = np.concatenate(errs)
+    assert np.median(e) < 0.03 and np.percentile(e, 95) < 0.07
     monkeypatch.setattr(ch, "HALF_SIZE_FROM_PX", 10**6)  # the same search at full resolution
-    for img, truth in large_markers:
+    for (img, _), px in zip(large_markers, half):
         det = detect_charuco(img, LARGE)
         assert det.status == "found" and det.meta["scale"] == 1
-        full.append(np.linalg.norm(det.pixels - truth["pixels"][det.ids], axis=1))
-    h, f = np.concatenate(half), np.concatenate(full)
-    assert np.median(h) < 0.03 and np.percentile(h, 95) < 0.07
-    # the markers only seed the corners: the corners do not depend on where they came from
-    assert np.abs(h - f).max() < 0.005
+        # the markers only seed the corners: the corners do not depend on where they came from
+        assert np.abs(det.pixels - px).max() < 0.005
 
 
 def test_downscaled_search_finds_dropped_markers(large_markers):
