@@ -164,6 +164,14 @@ def bench_set(s: RealSet, rounds: int = ROUNDS) -> dict:
             "lost": [s.files[i].name for i in range(len(imgs)) if found_sb[i] and not found_cc[i]]}
 
 
+def _path_counts(how: list[str]) -> str:
+    """``"path n; path n"``: how many images each of camchar's paths found."""
+    paths: dict[str, int] = {}
+    for k in how:
+        paths[k] = paths.get(k, 0) + 1
+    return "; ".join(f"{k} {n}" for k, n in sorted(paths.items()))
+
+
 def print_set(s: RealSet, r: dict) -> None:
     w, h = read_gray(s.files[0]).shape[::-1]
     ratio = r["camchar"].sum() / r["sb"].sum()
@@ -172,10 +180,7 @@ def print_set(s: RealSet, r: dict) -> None:
           f"(median {1e3 * np.median(r['sb']):5.1f}), camchar {1e3 * r['camchar'].mean():6.1f} "
           f"(median {1e3 * np.median(r['camchar']):5.1f}; region search {1e3 * r['locate'].mean():4.1f}) "
           f"-> ratio {ratio:.2f} [target <= 1.0, aim <= 0.5] {'OK' if ratio <= 1.0 else 'MISSED'}")
-    paths = {}
-    for k in r["how"]:
-        paths[k] = paths.get(k, 0) + 1
-    print(f"{'':13s} camchar's paths: " + "; ".join(f"{k} {n}" for k, n in sorted(paths.items())))
+    print(f"{'':13s} camchar's paths: " + _path_counts(r["how"]))
     slow = np.argsort(r["camchar"])[::-1][:3]
     print(f"{'':13s} slowest for camchar: " + ", ".join(
         f"{s.files[i].name} {1e3 * r['camchar'][i]:.0f} ms (SB {1e3 * r['sb'][i]:.0f})" for i in slow))
@@ -228,10 +233,7 @@ def print_charuco_set(s: RealSet, r: dict, min_corners: int = 6) -> None:
           f"CPU ms/image plain {1e3 * r['plain'].mean():5.1f} (median {1e3 * np.median(r['plain']):5.1f}), camchar "
           f"{1e3 * r['camchar'].mean():5.1f} (median {1e3 * np.median(r['camchar']):5.1f}) -> ratio {ratio:.2f} "
           f"[target <= 0.7, corners >= plain's] {'OK' if ok else 'MISSED'}")
-    paths = {}
-    for k in r["how"]:
-        paths[k] = paths.get(k, 0) + 1
-    print(f"{'':13s} camchar's marker search: " + "; ".join(f"{k} {n}" for k, n in sorted(paths.items())))
+    print(f"{'':13s} camchar's marker search: " + _path_counts(r["how"]))
     fewer = [s.files[i].name for i in range(r["n"]) if ncc[i] < npl[i] and npl[i] >= min_corners]
     if fewer:
         print(f"{'':13s} fewer corners than plain: {', '.join(fewer)}")
