@@ -166,14 +166,16 @@ def fit_and_export(prep, folder: Path, workers: int = 2, meanwhile: Callable[[],
     """Fit every model of ``prep.models`` and write its files into ``folder``, one worker process
     per model (``meanwhile`` runs here); the run's ``CalibrationResult``, each fit's ``files``
     set and the files that could not be written among its warnings."""
-    from camchar.calib.calibrate import assemble, fit_model, fit_rounds
+    from camchar.calib.calibrate import DIFF_STEP_PX, assemble, fit_model, fit_rounds
     from camchar.calib.export import export_fit
 
     def one(name):  # in a worker
         fr, warning = fit_model(prep, name)
         errors = export_fit(fr, folder)[1] if fr is not None else []
         if fr is not None:
-            fr.encode_residuals()  # the bulk of calibration.json, encoded beside the other fits
+            # what the comparison and calibration.json want of it (the bulk of the file's
+            # text among it), computed here beside the other fits
+            fr.precompute(DIFF_STEP_PX)
         return fr, warning, errors
 
     first = [meanwhile]  # runs beside the first round only

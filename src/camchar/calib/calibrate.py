@@ -191,9 +191,6 @@ def finish_fit(name: str, fitted: Fitted, t0: float, opts: dict, outliers=None,
                      outliers=list(outliers or []), warnings=warns, cv_rms_px=cv, cv_folds=nf, fit_time_s=fit_time,
                      files={}, extra=extra)
     _add_uncertainty(fr)
-    # what the comparison and the results file want of each model, here (in the fit's worker)
-    fr.field_of_view_deg()
-    fr.grid_rays(DIFF_STEP_PX)
     return fr
 
 
@@ -558,9 +555,9 @@ def fit_model(prep: Prepared, name: str) -> tuple[FitResult | None, str | None]:
     try:
         if name == "heikkila":
             t1 = time.perf_counter() - prep.heik_time_s
-            fitted = heik if prep.heik_final else calibrate_heikkila1997(
-                heik.data, start=(prep.opts["closed_form"][0], heik.rt_cam_board, prep.opts["closed_form"][2]),
-                initial=heik.model)  # warm from the fit before the screening
+            # (refitted here when prepare left it: warm from the fit before the screening)
+            fitted = heik if prep.heik_final else calibrate_heikkila1997(heik.data, start=prep.opts["closed_form"],
+                                                                         initial=heik.model)
         elif name == prep.screen and scr is not heik:
             fitted = scr  # the screening fit is this model's fit on the screened data
         else:
@@ -717,7 +714,7 @@ def _compare(res: CalibrationResult) -> None:
     rows = {n: _summary_row(f) for n, f in res.fits.items()}
     names = list(res.fits)
     res.recommended = _recommend(res.fits)
-    # each model's grid rays, unprojected once for all its pairs (by its fit's worker)
+    # each model's grid rays, unprojected once for all its pairs (FitResult.precompute)
     rays = {(id(f.model), DIFF_STEP_PX): (f.model, f.grid_rays(DIFF_STEP_PX)) for f in res.fits.values()}
     for a, b in _pairs(names, (res.recommended or {}).get("model")):
         d = projection_diff(res.fits[a].model, res.fits[b].model, step_px=DIFF_STEP_PX,

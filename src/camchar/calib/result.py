@@ -151,7 +151,7 @@ class FitResult:
     files: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
     imagecal_approximation: list | None = None
-    _residuals_json: dict | None = field(default=None, repr=False, compare=False)
+    #: What is computed once and kept: the field of view, grid rays, the encoded residuals.
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -208,8 +208,8 @@ class FitResult:
         ``residuals``); ``encoded``: each array as its JSON text (:class:`~camchar.io.atomic.RawJSON`),
         encoded once and kept (the bulk of the file: a worker encodes it beside the other fits,
         :meth:`encode_residuals`)."""
-        if encoded and self._residuals_json is not None:
-            return self._residuals_json
+        if encoded and "residuals_json" in self._cache:
+            return self._cache["residuals_json"]
         rec = {
             "view": self.data.view.tolist(), "point": self.data.point.tolist(),
             "observed_px": _arr(self.data.pixels, PX_DECIMALS), "residual_px": _arr(self.residual_px, PX_DECIMALS),
@@ -220,7 +220,14 @@ class FitResult:
     def encode_residuals(self) -> None:
         """Encode :meth:`residuals_record` now and keep the text for :meth:`to_dict`
         ``(encoded=True)``: the residuals are final once the fit is finished."""
-        self._residuals_json = self.residuals_record(encoded=True)
+        self._cache["residuals_json"] = self.residuals_record(encoded=True)
+
+    def precompute(self, grid_step_px: int) -> None:
+        """Compute now what is kept for later (:meth:`field_of_view_deg`, :meth:`grid_rays` of
+        ``grid_step_px``, :meth:`encode_residuals`): in the fit's worker, off the serial path."""
+        self.field_of_view_deg()
+        self.grid_rays(grid_step_px)
+        self.encode_residuals()
 
     def to_dict(self, encoded: bool = False) -> dict[str, Any]:
         """The fit's ``calibration.json`` record; ``encoded``: its per-point arrays as JSON text

@@ -124,6 +124,11 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
+def _encode_line(obj: Any) -> str:
+    """``obj`` as one line of JSON by the C encoder (numpy values converted, NaN allowed)."""
+    return json.JSONEncoder(default=json_default, allow_nan=True).encode(obj)
+
+
 class RawJSON(str):
     """JSON text that :func:`dumps_json` writes as it is: a large array encoded ahead of time
     (in a worker process, say, so the encoding is off the serial path)."""
@@ -140,7 +145,7 @@ def raw_json(obj: Any) -> RawJSON:
       "a": [[1.5, 2.0]]
     }
     """
-    return RawJSON(json.JSONEncoder(default=json_default, allow_nan=True).encode(_plain(obj)))
+    return RawJSON(_encode_line(_plain(obj)))
 
 
 def dumps_json(obj: Any, indent: int = 2) -> str:
@@ -165,7 +170,7 @@ def dumps_json(obj: Any, indent: int = 2) -> str:
       ]
     }
     """
-    line = json.JSONEncoder(default=json_default, allow_nan=True).encode
+    line = _encode_line
     text = json.encoder.encode_basestring_ascii
 
     def enc(o, level):
