@@ -77,8 +77,9 @@ def preload_fitting() -> None:
     """Import what the fits and the exports need (SciPy, mrcal, the fitting and format modules),
     for the workers forked later to inherit; a module that fails to import is reported by its
     first real use instead."""
+    # numpy.ma: the first np.unique or np.median of every process imports it
     for name in ("camchar.calib.inputs", "camchar.calib.calibrate", "camchar.calib.export", "camchar.calib.formats",
-                 "camchar.calib.opencv_fits", "camchar.calib.uncertainty", "mrcal"):
+                 "camchar.calib.opencv_fits", "camchar.calib.uncertainty", "mrcal", "numpy.ma"):
         try:
             __import__(name)
         except Exception:  # noqa: BLE001 - said again, with its reason, where it is used

@@ -350,9 +350,9 @@ def _refine_marker_corners(gray: np.ndarray, quads: np.ndarray, cells: int) -> n
     out = quads.astype(np.float32).copy()
     win = np.clip(np.rint(0.3 * _sides(quads).mean(1) / cells), 1, 5).astype(int)
     crit = (cv2.TERM_CRITERIA_MAX_ITER | cv2.TERM_CRITERIA_EPS, 30, 0.1)
-    for w in np.unique(win):
+    for w in sorted(set(win.tolist())):  # not np.unique: its first call imports numpy.ma
         pts = out[win == w].reshape(-1, 1, 2)
-        out[win == w] = cv2.cornerSubPix(gray, pts, (int(w), int(w)), (-1, -1), crit).reshape(-1, 4, 2)
+        out[win == w] = cv2.cornerSubPix(gray, pts, (w, w), (-1, -1), crit).reshape(-1, 4, 2)
     return out
 
 
@@ -408,9 +408,12 @@ def detect_charuco(image: np.ndarray, board: Board, min_corners: int = 6,
     order = np.argsort(ids[keep])
     ids, px = ids[keep][order], px[keep][order]
     if refine and len(px) >= 2:
-        from scipy.spatial import cKDTree
-
-        nn = cKDTree(px).query(px, k=2)[0][:, 1]
+        # All pairs, not a k-d tree: a board has at most a few hundred corners, and SciPy's
+        # import would cost every forked detection worker half a second.
+        gap = px[:, None, :] - px[None, :, :]
+        d = np.hypot(gap[..., 0], gap[..., 1])
+        np.fill_diagonal(d, np.inf)
+        nn = d.min(axis=1)
         rad = np.clip(0.18 * nn, 1.5, 5.0)
         px = CORNER_REFINERS[refine](gray, px, rad)
     status = "found" if len(ids) == board.n_points else "partial"
