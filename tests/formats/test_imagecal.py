@@ -120,3 +120,24 @@ def test_image_size_kept_through_the_header(tmp_path):
     poly = read_model(tmp_path / "c.imagecal.txt")
     assert poly.image_size == (800, 600)
     np.testing.assert_allclose(poly.origin, (420.0, 280.0), atol=1e-9)
+
+
+def test_every_order_from_one_design_is_its_own_least_squares_fit():
+    """The orders export tries share one design (monomials and Gram matrix); each must equal
+    the plain least-squares fit of that order's monomials alone (numpy.linalg.lstsq)."""
+    from camchar.calib.formats.imagecal import grid_rays
+    from camchar.calib.polyangle import angles_from_rays, monomial_exponents, monomials, n_monomials
+
+    lens = PinholeBrown((1000, 750), fx=430.0, fy=431.0, cx=501.0, cy=372.0, k1=-0.25, k2=0.07, p1=1e-4, k3=-0.01)
+    px, rays, _ = grid_rays(lens, 10.0)
+    origin = lens.project(np.array([0.0, 0.0, 1.0]))
+    uv = np.stack([px[:, 0] - origin[0], -(px[:, 1] - origin[1])], axis=-1)
+    for order in (9, 3, 5, 7, 1):  # the highest first: the lower ones then come from its design
+        poly, err = fit_polyangle(lens, order=order, step_px=10.0)
+        ex = monomial_exponents(n_monomials(order))
+        scale = 500.0  # offsets / half the image width: monomials of order 9 stay well-conditioned
+        ref = np.linalg.lstsq(monomials(uv / scale, ex), angles_from_rays(rays), rcond=None)[0]
+        ref /= (scale ** ex.sum(axis=1))[:, None]
+        np.testing.assert_allclose(poly.az_coeffs, ref[:, 0], rtol=1e-7, atol=1e-17)
+        np.testing.assert_allclose(poly.el_coeffs, ref[:, 1], rtol=1e-7, atol=1e-17)
+        assert err["order"] == order and err["n_samples"] == len(px)

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from camchar.calib.model import CameraModel, register_model
+from camchar.calib.newton import newton_2x2
 
 __all__ = ["PinholeBrown", "OpenCVRational", "OpenCVIntrinsics", "distort_normalised"]
 
@@ -174,16 +175,7 @@ class _BrownFamily(OpenCVIntrinsics, CameraModel):
         p = self._p
         target = (flat - p[2:4]) / p[:2]
         k = self._k8(p)
-        xy = target.copy()
-        for _ in range(50):  # Newton on the distortion map; converges in a few steps
-            xyd, dxy, _ = distort_normalised(xy, k, self._rational)
-            r = xyd - target
-            det = dxy[:, 0, 0] * dxy[:, 1, 1] - dxy[:, 0, 1] * dxy[:, 1, 0]
-            sx = (dxy[:, 1, 1] * r[:, 0] - dxy[:, 0, 1] * r[:, 1]) / det
-            sy = (-dxy[:, 1, 0] * r[:, 0] + dxy[:, 0, 0] * r[:, 1]) / det
-            xy = xy - np.stack([sx, sy], axis=-1)
-            if np.nanmax(np.abs(r), initial=0.0) < 1e-14:
-                break
+        xy = newton_2x2(lambda q: distort_normalised(q, k, self._rational)[:2], target, target, 1e-14, 50)
         xyd, _, _ = distort_normalised(xy, k, self._rational, jacobians=False)
         bad = ~np.all(np.abs(xyd - target) < 1e-9, axis=1)
         rays = np.concatenate([xy, np.ones((xy.shape[0], 1))], axis=1)

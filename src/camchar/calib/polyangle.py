@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from camchar.calib.model import CameraModel, register_model
+from camchar.calib.newton import newton_2x2
 from camchar.errors import InputError
 
 __all__ = ["PolyAngle", "monomials", "monomial_exponents", "n_monomials", "rays_from_angles", "angles_from_rays",
@@ -264,17 +265,7 @@ class PolyAngle(CameraModel):
             uv = np.linalg.solve(J0, target.T).T
         except np.linalg.LinAlgError:
             return np.full((points_cam.shape[0], 2), np.nan)
-        px = model.pixels_from_offsets(uv)
-        for _ in range(40):
-            ang, d_px, _ = model.angles_jacobian(px)
-            r = ang - target
-            det = d_px[:, 0, 0] * d_px[:, 1, 1] - d_px[:, 0, 1] * d_px[:, 1, 0]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                s0 = (d_px[:, 1, 1] * r[:, 0] - d_px[:, 0, 1] * r[:, 1]) / det
-                s1 = (-d_px[:, 1, 0] * r[:, 0] + d_px[:, 0, 0] * r[:, 1]) / det
-            px = px - np.stack([s0, s1], axis=-1)
-            if np.nanmax(np.abs(r), initial=0.0) < 1e-13:
-                break
+        px = newton_2x2(lambda q: model.angles_jacobian(q)[:2], model.pixels_from_offsets(uv), target, 1e-13, 40)
         ang = model.angles(px)
         bad = ~np.all(np.abs(ang - target) < 1e-9, axis=1) | ~(points_cam[:, 2] > -np.inf)
         px[bad] = np.nan

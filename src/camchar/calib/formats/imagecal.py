@@ -48,7 +48,8 @@ from pathlib import Path
 import numpy as np
 
 from camchar.calib.model import CameraModel
-from camchar.calib.polyangle import PolyAngle, angles_from_rays, monomial_exponents, monomials, n_monomials
+from camchar.calib.polyangle import (PolyAngle, angles_from_rays, monomial_exponents, monomials, n_monomials,
+                                     rays_from_angles)
 from camchar.errors import InputError
 from camchar.calib.formats._common import check_image_size
 from camchar.io.atomic import atomic_write_text, check_writable
@@ -374,30 +375,72 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0,
 
 _FIT_CACHE: dict = {}
 
+#: The angle polynomials of one grid are solved from one design up to this order (or the order
+#: asked, if higher): the monomials of a lower order are its leading columns, so every order that
+#: export tries comes from the same monomials and Gram matrix.
+DESIGN_ORDER = 9
+
+_DESIGN_CACHE: dict = {}
+
+
+def _design(model: CameraModel, step_px: float, order: int):
+    """``(origin, scale, M, solve)`` of the least-squares angle fit on ``grid_rays(model, step_px)``:
+    the pixel seeing along the optical axis, the offset scale, the monomials ``M`` of the scaled
+    offsets up to at least ``order``, and ``solve(n_terms)``, the least-squares coefficients
+    ``(n_terms, 2)`` (azimuth, inclination) of the first ``n_terms`` columns (from one Gram matrix
+    of ``M``; by :func:`numpy.linalg.lstsq` where those columns are dependent)."""
+    key = (type(model).__name__, repr(model.to_dict()), float(step_px))
+    if key in _DESIGN_CACHE and _DESIGN_CACHE[key][0] >= order:
+        return _DESIGN_CACHE[key][1]
+    origin = np.asarray(model.project(np.array([0.0, 0.0, 1.0])), dtype=float)
+    if not np.all(np.isfinite(origin)):
+        raise InputError(f"{model.name}: the optical axis does not reach the image; cannot fit an angle polynomial")
+    px, rays, _ = grid_rays(model, step_px)
+    w, h = model.image_size
+    top = max(order, DESIGN_ORDER)
+    nt = min(n_monomials(top), px.shape[0] // 3)
+    template = PolyAngle((w, h), np.zeros(1), np.zeros(1), origin=tuple(origin))
+    scale = max(w, h) / 2.0  # conditioning: solve in offsets / scale
+    M = monomials(template.offsets(px) / scale, monomial_exponents(nt))
+    ang = angles_from_rays(rays)
+    gram, rhs = M.T @ M, M.T @ ang
+
+    def solve(n: int) -> np.ndarray:
+        # Normal equations of the leading n columns, then one step of iterative refinement
+        # (Bjorck 1996, section 2.9.3): as accurate as a QR solution for these well-scaled
+        # monomials (condition about 1e4 up to order 9), at a fraction of its cost.
+        g, m = gram[:n, :n], M[:, :n]
+        try:
+            x = np.linalg.solve(g, rhs[:n])
+            x += np.linalg.solve(g, m.T @ (ang - m @ x))
+        except np.linalg.LinAlgError:
+            x = np.full((n, 2), np.nan)
+        if np.all(np.isfinite(x)):
+            return x
+        return np.linalg.lstsq(m, ang, rcond=None)[0]  # nearly dependent columns
+
+    while len(_DESIGN_CACHE) >= 4:
+        _DESIGN_CACHE.pop(next(iter(_DESIGN_CACHE)))
+    _DESIGN_CACHE[key] = (top, (origin, scale, M, solve))
+    return _DESIGN_CACHE[key][1]
+
 
 def _fit_polyangle(model: CameraModel, order: int, step_px: float, covered) -> tuple[PolyAngle, dict]:
     w, h = model.image_size
     if isinstance(model, PolyAngle) and model.order <= order:
         return model, {"order": model.order, "n_terms": model.n_terms, "n_samples": 0,
                        "max_px": 0.0, "rms_px": 0.0, "max_mrad": 0.0, "rms_mrad": 0.0}
-    origin = np.asarray(model.project(np.array([0.0, 0.0, 1.0])), dtype=float)
-    if not np.all(np.isfinite(origin)):
-        raise InputError(f"{model.name}: the optical axis does not reach the image; cannot fit an angle polynomial")
     px, rays, pixel_angle = grid_rays(model, step_px)
     nt = n_monomials(order)
     if px.shape[0] < 3 * nt:
         raise InputError(f"{model.name}: too few valid rays ({px.shape[0]}) to fit {nt} terms")
-    ang = angles_from_rays(rays)
-    template = PolyAngle((w, h), np.zeros(nt), np.zeros(nt), origin=tuple(origin))
-    uv = template.offsets(px)
-    ex = monomial_exponents(nt)
-    scale = max(w, h) / 2.0  # conditioning: solve in offsets / scale
-    M = monomials(uv / scale, ex)
-    sol, *_ = np.linalg.lstsq(M, ang, rcond=None)
-    fac = scale ** ex.sum(axis=1)
+    origin, scale, M, solve = _design(model, step_px, order)
+    M = M[:, :nt]
+    sol = solve(nt)
+    fac = scale ** monomial_exponents(nt).sum(axis=1)
     az, el = sol[:, 0] / fac, sol[:, 1] / fac
     poly = PolyAngle((w, h), az, el, origin=tuple(origin), meta={"approximates": model.name})
-    pr = poly.unproject(px)
+    pr = rays_from_angles(*(M @ sol).T)  # poly.unproject(px), from the monomials at hand
     dang = ray_angle(pr, rays)
     # Pixel equivalent: angle error over the local angular size of a pixel (robust where the
     # model's own projection folds over outside its fitted domain).
