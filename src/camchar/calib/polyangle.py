@@ -76,19 +76,21 @@ def monomials(uv: np.ndarray, exps: np.ndarray, deriv: bool = False):
     """
     n = uv.shape[0]
     d = int(exps.max()) if exps.size else 0
-    up = np.empty((n, d + 1))
-    vp = np.empty((n, d + 1))
-    up[:, 0] = vp[:, 0] = 1.0
+    # powers as rows (contiguous gathers), returned transposed: (N, M) views of (M, N) arrays
+    up = np.empty((d + 1, n))
+    vp = np.empty((d + 1, n))
+    up[0] = vp[0] = 1.0
+    u, v = np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1])
     for k in range(1, d + 1):
-        up[:, k] = up[:, k - 1] * uv[:, 0]
-        vp[:, k] = vp[:, k - 1] * uv[:, 1]
+        np.multiply(up[k - 1], u, out=up[k])
+        np.multiply(vp[k - 1], v, out=vp[k])
     i, j = exps[:, 0], exps[:, 1]
-    m = up[:, i] * vp[:, j]
+    m = up[i] * vp[j]
     if not deriv:
-        return m
-    du = i * up[:, np.maximum(i - 1, 0)] * vp[:, j]
-    dv = j * up[:, i] * vp[:, np.maximum(j - 1, 0)]
-    return m, du, dv
+        return m.T
+    du = i[:, None] * up[np.maximum(i - 1, 0)] * vp[j]
+    dv = j[:, None] * up[i] * vp[np.maximum(j - 1, 0)]
+    return m.T, du.T, dv.T
 
 
 def rays_from_angles(az: np.ndarray, el: np.ndarray) -> np.ndarray:
@@ -223,10 +225,12 @@ class PolyAngle(CameraModel):
         n = self.n_terms
         return np.stack([m @ p[:n], m @ p[n:]], axis=-1).reshape(px.shape[:-1] + (2,))
 
-    def angles_jacobian(self, pixels: np.ndarray, pixel_jacobian: bool = True, row_scale: np.ndarray | None = None):
+    def angles_jacobian(self, pixels: np.ndarray, pixel_jacobian: bool = True, row_scale: np.ndarray | None = None,
+                        param_jacobian: bool = True):
         """Angles ``(N, 2)``, d angles / d pixel ``(N, 2, 2)`` (None when not ``pixel_jacobian``)
-        and d angles / d params ``(N, 2, P)``, its rows times ``row_scale`` ``(N, 2)`` when given
-        (a fit's residual weights, applied as the block is built)."""
+        and d angles / d params ``(N, 2, P)`` (None when not ``param_jacobian``), its rows times
+        ``row_scale`` ``(N, 2)`` when given (a fit's residual weights, applied as the block is
+        built)."""
         px = np.asarray(pixels, dtype=float).reshape(-1, 2)
         uv = self.offsets(px)
         n = self.n_terms
@@ -242,6 +246,8 @@ class PolyAngle(CameraModel):
         else:
             m = monomials(uv, self.exponents)
         ang = np.stack([m @ a, m @ b], axis=-1)
+        if not param_jacobian:
+            return ang, d_px, None
         d_par = np.zeros((px.shape[0], 2, 2 * n))
         if row_scale is None:
             d_par[:, 0, :n] = m
@@ -265,7 +271,8 @@ class PolyAngle(CameraModel):
             uv = np.linalg.solve(J0, target.T).T
         except np.linalg.LinAlgError:
             return np.full((points_cam.shape[0], 2), np.nan)
-        px = newton_2x2(lambda q: model.angles_jacobian(q)[:2], model.pixels_from_offsets(uv), target, 1e-13, 40)
+        px = newton_2x2(lambda q: model.angles_jacobian(q, param_jacobian=False)[:2], model.pixels_from_offsets(uv),
+                        target, 1e-13, 40)
         ang = model.angles(px)
         bad = ~np.all(np.abs(ang - target) < 1e-9, axis=1) | ~(points_cam[:, 2] > -np.inf)
         px[bad] = np.nan

@@ -67,7 +67,7 @@ def principal_origin(model):
 
 def angle_residuals_to_px(model: PolyAngle, pixels: np.ndarray, dangle: np.ndarray) -> np.ndarray:
     """Pixel equivalents ``(N, 2)`` of angle errors ``(N, 2)`` (d azimuth, d inclination) at pixels."""
-    _, d_px, _ = model.angles_jacobian(pixels)
+    _, d_px, _ = model.angles_jacobian(pixels, param_jacobian=False)
     return np.einsum("nij,nj->ni", np.linalg.inv(d_px), dangle)
 
 

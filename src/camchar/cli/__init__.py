@@ -96,6 +96,7 @@ def main() -> None:
     """Console-script entry point (also ``python -m camchar``): runs the command named on the
     command line and exits with its code; a Ctrl-C outside a command's own handling is one
     line and exit code 130, a SIGTERM the same with 143 (:func:`~camchar.cli.common.sigterm_as_interrupt`).
+    Freed memory is kept for reuse (:func:`~camchar.cli.common.keep_freed_memory`).
 
     When the command is done, the objects alive then (the modules of NumPy, SciPy, OpenCV,
     mrcal, and the results) are moved out of the garbage collector's view (``gc.freeze``):
@@ -104,9 +105,10 @@ def main() -> None:
     import gc
     import sys
 
-    from camchar.cli.common import interrupt_exit_code, sigterm_as_interrupt
+    from camchar.cli.common import interrupt_exit_code, keep_freed_memory, sigterm_as_interrupt
 
     sigterm_as_interrupt()
+    keep_freed_memory()
     try:
         build_app(_requested(sys.argv[1:]))()
     except KeyboardInterrupt as e:

@@ -27,7 +27,7 @@ from camchar.io.atomic import json_default
 __all__ = [
     "EXIT_OK", "EXIT_PARTIAL", "EXIT_FATAL", "state", "console", "err_console",
     "handle_errors", "fail", "print_json", "progress", "info", "quiet_numpy", "Terminated",
-    "sigterm_as_interrupt", "interrupt_exit_code",
+    "sigterm_as_interrupt", "interrupt_exit_code", "keep_freed_memory",
 ]
 
 EXIT_OK, EXIT_PARTIAL, EXIT_FATAL = 0, 1, 2
@@ -91,6 +91,36 @@ def sigterm_as_interrupt() -> None:
     (exit code 143, ``128 + SIGTERM`` as a shell reports a killed process). Call from the
     main thread (the command-line entry point)."""
     signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+#: glibc malloc thresholds set by :func:`keep_freed_memory`: blocks up to this size come from
+#: the heap (glibc's largest allowed value) ...
+MMAP_THRESHOLD_BYTES = 32 * 2**20
+#: ... and the heap keeps up to this much free memory at its top before giving it back.
+TRIM_THRESHOLD_BYTES = 256 * 2**20
+
+
+def keep_freed_memory() -> bool:
+    """Let this process, and the workers it forks, reuse the memory it frees (glibc only; False
+    elsewhere or when refused).
+
+    glibc's malloc serves blocks above a threshold (128 KiB at first) by ``mmap`` and returns
+    them by ``munmap``, so each NumPy temporary of a few megabytes (a grid's monomials, a
+    Jacobian block) is mapped anew and pays a page fault on every page it touches. With the
+    thresholds raised by ``mallopt(3)`` (``M_MMAP_THRESHOLD``, ``M_TRIM_THRESHOLD``) such blocks
+    come from the heap, which keeps what is freed. Call once, early, from the command-line
+    entry point: it is a setting of the whole process, not of the library."""
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL("libc.so.6").mallopt
+    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3  # <malloc.h>
+    return bool(mallopt(m_mmap_threshold, MMAP_THRESHOLD_BYTES)) and bool(
+        mallopt(m_trim_threshold, TRIM_THRESHOLD_BYTES))
 
 
 def interrupt_exit_code(e: KeyboardInterrupt) -> int:
