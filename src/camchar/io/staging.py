@@ -42,7 +42,6 @@ import contextlib
 import datetime as _dt
 import errno
 import os
-import secrets
 import shutil
 import sys
 import tempfile
@@ -291,7 +290,7 @@ def staged_output(out: str | Path, force: bool = False, legacy: Sequence[str] = 
         _clean_stale(out)
         _check_replaceable(out, force, legacy, shown)
         # named before it is made, so that an interrupt even as it is made removes it
-        stage = out.parent / (_beside(out, "staging") + secrets.token_hex(6))
+        stage = out.parent / (_beside(out, "staging") + os.urandom(6).hex())  # not secrets: its import costs hmac
         try:
             stage.mkdir()  # (a name taken would be a stale staging folder: we hold the lock)
             os.chmod(stage, 0o777 & ~_umask())
