@@ -407,8 +407,9 @@ def _design(model: CameraModel, step_px: float, order: int):
 
     def solve(n: int) -> np.ndarray:
         # Normal equations of the leading n columns, then one step of iterative refinement
-        # (Bjorck 1996, section 2.9.3): as accurate as a QR solution for these well-scaled
-        # monomials (condition about 1e4 up to order 9), at a fraction of its cost.
+        # (Bjorck, Numerical Methods for Least Squares Problems, SIAM 1996): as accurate as a
+        # QR solution for these well-scaled monomials (condition about 1e4 up to order 9), at
+        # a fraction of its cost.
         g, m = gram[:n, :n], M[:, :n]
         try:
             x = np.linalg.solve(g, rhs[:n])
