@@ -221,8 +221,10 @@ def stages(s: RealSet, res: dict, out: Path) -> list[tuple[str, float]]:
     the timed runs' own account of their stages (median over the rounds of ``calibrate
     --json``'s ``timings_s``; start-up, imports and exit are the wall time beyond them), and
     each model's fitting time from the last run's ``calibration.json``."""
+    from camchar.cli.common import keep_freed_memory
     from camchar.detect.board import detect_board
 
+    keep_freed_memory()  # as the CLI's process and the detection workers it forks run
     t = []
     cv2.setNumThreads(1)
     c0 = time.process_time()
