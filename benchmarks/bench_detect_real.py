@@ -17,11 +17,14 @@ before timing), with the views and corners each found. Target: camchar's CPU at 
 the plain detector's, with at least as many corners; also prints which marker-search path
 (:func:`camchar.detect.charuco.find_markers`) each view took.
 
-    .venv/bin/python benchmarks/bench_detect_real.py [--profile SET] [--charuco]
+    .venv/bin/python benchmarks/bench_detect_real.py [--profile SET] [--steps SET] [--charuco]
 
 ``CAMCHAR_BENCH_SETS`` (comma list of set labels, e.g. ``bouguet,gopro``) limits the sets;
-``--profile SET`` prints a cProfile of camchar's detection on that set; ``--charuco`` runs
-the ChArUco section only. Exits 0; a set that is absent is skipped with the reason.
+``--profile SET`` prints a cProfile of camchar's detection on that set; ``--steps SET`` prints,
+for each OpenCV pass of camchar's chessboard search (classic or SB, its flags, on a downscaled
+or full-resolution board region or the whole image), how many images ran it, how many it found
+and its CPU (one round); ``--charuco`` runs the ChArUco section only. Exits 0; a set that is
+absent is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -258,10 +261,72 @@ def profile(label: str) -> None:
     pstats.Stats(pr).sort_stats("cumulative").print_stats(30)
 
 
+_CLASSIC_FLAG_NAMES = {0: "histogram", cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE: "adaptive"}
+_SB_FLAG_NAMES = {0: "default", cv2.CALIB_CB_NORMALIZE_IMAGE: "normalise", cv2.CALIB_CB_EXHAUSTIVE: "exhaustive"}
+
+
+def _where(crop, whole) -> str:
+    if crop.image.shape == whole.shape and not crop.offset.any():
+        return "whole image"
+    return "region, downscaled" if crop.scale < 1.0 else "region"
+
+
+def step_tally(label: str) -> None:
+    """Runs, finds and CPU of each OpenCV pass of ``detect_chessboard`` on one set (one round).
+
+    The passes are counted by wrapping the search's own calls (classic, SB on a region, SB on
+    the whole image), so the tally follows :data:`camchar.detect.chessboard._REGION_STEPS` and
+    the full-frame fallbacks as they are.
+    """
+    import camchar.detect.chessboard as cb
+
+    (s,), _ = real_sets([label])
+    imgs = [read_gray(f) for f in s.files]
+    tally: dict[str, list] = {}  # pass -> [runs, found, cpu_s]
+    inner = []  # SB passes already counted as a region pass
+
+    def count(key, dt, found):
+        t = tally.setdefault(key, [0, 0, 0.0])
+        t[0], t[1], t[2] = t[0] + 1, t[1] + bool(found), t[2] + dt
+
+    def classic(crop, cols, rows, whole, flags=cb.CLASSIC_FLAGS):
+        dt, r = _cpu(lambda: orig[0](crop, cols, rows, whole, flags=flags))
+        count(f"classic {_CLASSIC_FLAG_NAMES.get(flags, flags)} ({_where(crop, whole)})", dt, r[0] is not None)
+        return r
+
+    def sb_region(crop, cols, rows, whole, flags):
+        inner.append(1)
+        dt, r = _cpu(orig[1], crop, cols, rows, whole, flags)
+        inner.pop()
+        count(f"SB {_SB_FLAG_NAMES.get(flags, flags)} ({_where(crop, whole)})", dt, r is not None)
+        return r
+
+    def sb(gray, cols, rows, flags):
+        dt, r = _cpu(orig[2], gray, cols, rows, flags)
+        if not inner:
+            count(f"SB {_SB_FLAG_NAMES.get(flags, flags)} (whole image)", dt, r is not None)
+        return r
+
+    orig = (cb._classic, cb._sb_region, cb._sb)
+    cb._classic, cb._sb_region, cb._sb = classic, sb_region, sb
+    try:
+        total = sum(_cpu(_camchar, g, s.board)[0] for g in imgs)
+    finally:
+        cb._classic, cb._sb_region, cb._sb = orig
+    print(f"== {label}: {len(imgs)} images, camchar {1e3 * total / len(imgs):.1f} ms CPU per image; OpenCV passes "
+          f"(runs, found, CPU total and per run, share of camchar's CPU):")
+    for key, (runs, found, cpu) in sorted(tally.items(), key=lambda kv: -kv[1][2]):
+        print(f"  {key:40s} runs {runs:3d} found {found:3d}  {1e3 * cpu:7.1f} ms ({1e3 * cpu / runs:5.1f} per run, "
+              f"{100 * cpu / total:4.1f} %)")
+
+
 def main() -> int:
     cv2.setNumThreads(1)
     if "--profile" in sys.argv:
         profile(sys.argv[sys.argv.index("--profile") + 1])
+        return 0
+    if "--steps" in sys.argv:
+        step_tally(sys.argv[sys.argv.index("--steps") + 1])
         return 0
     sets, skipped = real_sets()
     for why in skipped:
