@@ -5,7 +5,7 @@ import numpy as np
 
 from camchar.calib import PinholeBrown
 from camchar.detect.chessboard import detect_chessboard
-from camchar.detect.locate import Region, chessboard_regions, saddle_points
+from camchar.detect.locate import Region, board_regions, chessboard_regions, saddle_points
 from camchar.synth.poses import sample_poses
 from camchar.synth.render import Renderer, RenderSettings
 from camchar.targets import Board
@@ -179,3 +179,24 @@ def test_board_region_tries_the_cheap_classic_first(monkeypatch):
     det = cb.detect_chessboard(img, BOARD.cols, BOARD.rows, BOARD.spacing_m)
     assert det.status == "found" and det.meta["detector"].startswith("findChessboardCorners+")
     assert calls == [("classic", 0)]
+
+
+def _checker(img, x, y, nx, ny, side):
+    for r in range(ny):
+        for c in range(nx):
+            if (r + c) % 2 == 0:
+                img[y + side * r:y + side * (r + 1), x + side * c:x + side * (c + 1)] = 40
+
+
+def test_a_group_too_small_for_the_board_comes_after_one_that_can_hold_it():
+    # At the low threshold the 11 x 7-square pattern links 96 saddle points, which can hold a
+    # 9 x 6 board's 54 corners; the 8 x 5-square patch links 52, nearer 54 but too few
+    img = np.full((480, 640), 200, np.uint8)
+    _checker(img, 40, 40, 11, 7, 20)  # top left
+    _checker(img, 40, 330, 8, 5, 20)  # bottom
+    gray = cv2.GaussianBlur(img, (0, 0), 1.0)
+    pts, val = saddle_points(gray, 3 * BOARD.n_points)
+    assert 0.6 * BOARD.n_points <= np.count_nonzero(pts[val > 0.15 * np.median(val[:27]), 1] > 300) < BOARD.n_points
+    regions = [r for r in board_regions(gray, BOARD.n_points) if not r.large]
+    assert len(regions) == 2
+    assert regions[0].box[1] < 100 < regions[1].box[1]  # the group that can hold the board first

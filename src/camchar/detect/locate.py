@@ -177,8 +177,9 @@ def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8
     regions : list of Region
         The croppable regions first, then the large ones; within each, the low threshold's
         groups first, then the high threshold's new ones (a board that stands alone only
-        there), each best first (the group whose size is nearest ``n_corners``); empty when
-        no group of linked saddle points looks like the board.
+        there), each best first (the groups of at least ``n_corners`` points, nearest that count
+        first, then the smaller ones); empty when no group of linked saddle points looks like
+        the board.
 
     Examples
     --------
@@ -207,7 +208,9 @@ def board_regions(gray: np.ndarray, n_corners: int, margin_spacings: float = 0.8
         lab = _linked_groups(pts)
         counts = np.bincount(lab)
         ok = np.flatnonzero((counts >= 0.6 * n_corners) & (counts <= 2.5 * n_corners))
-        for g in ok[np.argsort(np.abs(counts[ok] - n_corners), kind="stable")]:
+        # groups that can hold every corner (the detectors need them all) first, nearest the
+        # board's count first; then the smaller ones (overlay text, a patch of the background)
+        for g in ok[np.lexsort((np.abs(counts[ok] - n_corners), counts[ok] < n_corners))]:
             sel = lab == g
             spacing = _median_nearest_px(pts[sel])  # nearest in the group
             square = spacing
