@@ -5,8 +5,10 @@ milliseconds and need nothing pickled but their results. It also copies only the
 thread: a lock another thread held stays locked in the child forever. So camchar forks only
 where the platform can, from a process with no other Python thread, and with OpenCV's own
 thread pool stopped first (:func:`one_opencv_thread`); OpenBLAS stops its threads itself
-before a fork. Elsewhere the work is done serially (or, for work that releases the
-interpreter lock, in threads).
+before a fork. A worker runs OpenCV on one thread, but a task's last item on as many as the
+pool has workers: the others finish their items and would otherwise leave their cores idle.
+Elsewhere the work is done serially (or, for work that releases the interpreter lock, in
+threads).
 
 The workers belong to the process that started them: on Linux they are killed when it dies
 (``prctl(PR_SET_PDEATHSIG, SIGKILL)``, see prctl(2)), even by ``SIGKILL``; they ignore
@@ -76,7 +78,13 @@ def _die_with_parent(parent: int) -> None:
 _PARENT_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
-def _init(parent: int, nice: int) -> None:
+#: The size of the pool this worker belongs to (set by :func:`_init`; 1 in the parent).
+_POOL_SIZE = 1
+
+
+def _init(parent: int, nice: int, pool_size: int = 1) -> None:
+    global _POOL_SIZE
+    _POOL_SIZE = pool_size
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if hasattr(signal, "pthread_sigmask"):
@@ -116,7 +124,8 @@ def _stop(pool: ProcessPoolExecutor, kill: bool) -> None:
 
 def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
     """A :class:`~concurrent.futures.ProcessPoolExecutor` of forked workers (one OpenCV thread
-    each, ignoring SIGINT, ended by SIGTERM, killed with this process), started, or ``None`` when
+    each, but for a task's last item; ignoring SIGINT, ended by SIGTERM, killed with this
+    process), started, or ``None`` when
     :func:`can_fork` says no. Call inside :func:`one_opencv_thread`. A worker that dies (a
     crash in a native library) breaks the pool: its ``map`` raises
     :class:`~concurrent.futures.process.BrokenProcessPool` instead of waiting forever.
@@ -126,7 +135,7 @@ def fork_pool(workers: int, nice: int = 0) -> ProcessPoolExecutor | None:
     if not can_fork():
         return None
     ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_init,
-                             initargs=(os.getpid(), nice))
+                             initargs=(os.getpid(), nice, workers))
     try:
         with _sigint_blocked(), warnings.catch_warnings():
             # Python counts native threads too (OpenBLAS's, which it stops itself before a fork)
@@ -148,6 +157,10 @@ _TASK: tuple[Callable, Sequence] | None = None
 
 def _run(i: int) -> Any:
     fn, items = _TASK
+    if i == len(items) - 1 and _POOL_SIZE > 1:
+        # The last item: the other workers finish theirs and then idle, so OpenCV may spread
+        # this one over their cores (a hard image last no longer runs alone on one core).
+        cv2.setNumThreads(_POOL_SIZE)
     return fn(items[i])
 
 

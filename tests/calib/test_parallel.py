@@ -155,3 +155,13 @@ def test_workers_stop_with_their_parent(tmp_path, how):
     expected = {"SIGKILL parent": "", "SIGINT group": "interrupted", "SIGTERM group": "interrupted",
                 "error": "raised bad item", "close": "closed"}
     assert out.strip() == expected[how] and p.returncode == (-9 if how == "SIGKILL parent" else 0), (out, err)
+
+
+def test_the_last_item_may_use_every_worker_core():
+    """Workers run OpenCV on one thread each, but the task's last item on as many as the pool
+    has workers (the others are finishing theirs); the parent's setting is restored."""
+    code = ("import cv2; from camchar.parallel import can_fork, fork_map; assert can_fork(); "
+            "cv2.setNumThreads(3); print(fork_map(lambda x: cv2.getNumThreads(), range(5), workers=2), "
+            "fork_map(lambda x: cv2.getNumThreads(), range(1), workers=2), cv2.getNumThreads())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[1, 1, 1, 1, 2] [3] 3"
