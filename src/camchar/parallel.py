@@ -113,12 +113,29 @@ def _sigint_blocked() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+#: Seconds a killed worker is waited for before the pool is shut down regardless.
+KILL_WAIT_S = 5.0
+
+
 def _stop(pool: ProcessPoolExecutor, kill: bool) -> None:
-    """Shut ``pool`` down; with ``kill``, its workers are killed first instead of finishing their items."""
+    """Shut ``pool`` down; with ``kill``, its workers are killed first instead of finishing their items.
+
+    A worker killed half-way through sending its result leaves part of a message in the result
+    pipe, and the pool's manager thread would wait for the rest forever (``shutdown`` with it):
+    this process holds the pipe's write end too. Once the workers are dead that end is closed,
+    so the manager thread reads the end of the pipe and shuts down as for a broken pool."""
     if kill:
-        for p in list((getattr(pool, "_processes", None) or {}).values()):
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        for p in procs:
             with contextlib.suppress(Exception):
                 p.kill()
+        for p in procs:
+            with contextlib.suppress(Exception):
+                p.join(KILL_WAIT_S)
+        queue = getattr(pool, "_result_queue", None)
+        if queue is not None and not any(p.is_alive() for p in procs):
+            with contextlib.suppress(Exception):
+                queue._writer.close()
     pool.shutdown(wait=True, cancel_futures=True)
 
 

@@ -165,3 +165,37 @@ def test_the_last_item_may_use_every_worker_core():
             "fork_map(lambda x: cv2.getNumThreads(), range(1), workers=2), cv2.getNumThreads())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "[1, 1, 1, 1, 2] [3] 3"
+
+
+HALF_SENT = r"""
+import inspect, os, signal, struct, sys, time
+from camchar.parallel import can_fork, fork_map
+assert can_fork()
+
+def half_sent(x):
+    if x == 1:  # this worker sends the start of a result message, and is then killed
+        frame = inspect.currentframe()
+        while "result_queue" not in frame.f_locals:
+            frame = frame.f_back
+        os.write(frame.f_locals["result_queue"]._writer.fileno(), struct.pack("!i", 1000) + b"x" * 10)
+    time.sleep(60)
+
+def interrupt(*_):
+    raise KeyboardInterrupt
+
+signal.signal(signal.SIGALRM, interrupt)
+signal.setitimer(signal.ITIMER_REAL, 1.0)
+t = time.monotonic()
+try:
+    fork_map(half_sent, [0, 1], workers=2)
+except KeyboardInterrupt:
+    print(f"interrupted, stopped in {time.monotonic() - t:.1f} s")
+"""
+
+
+def test_an_interrupt_while_a_worker_sends_its_result_does_not_hang():
+    # the pool's manager thread is left reading a message that a killed worker never finished
+    r = subprocess.run([sys.executable, "-c", HALF_SENT], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("interrupted"), (r.stdout, r.stderr)
+    assert float(r.stdout.split()[-2]) < 10

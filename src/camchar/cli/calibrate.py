@@ -19,7 +19,8 @@ from typing import List, Optional
 
 import typer
 
-from camchar.cli.common import EXIT_OK, EXIT_PARTIAL, console, handle_errors, info, print_json, progress, state
+from camchar.cli.common import (EXIT_OK, EXIT_PARTIAL, console, handle_errors, info, print_json, progress,
+                                results_committed, state)
 from camchar.cli.detect import MAX_PIXELS
 from camchar.errors import InputError
 
@@ -90,6 +91,7 @@ def register(app: typer.Typer) -> None:
                               cross_validate=not no_cv, workers=workers, force=force, auto=models is None,
                               max_pixels=max_pixels,
                               progress=lambda it, n: progress(it, total=n, description="detecting"))
+        results_committed()  # the results folder is in place: a late Ctrl-C changes nothing
         res = run.result
         if json_out:
             print_json({"out": str(out), "recommended": res.recommended, "comparison": res.comparison,

@@ -14,6 +14,7 @@ import os
 import json
 import signal
 import sys
+import threading
 import traceback
 import warnings
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ from camchar.io.atomic import json_default
 __all__ = [
     "EXIT_OK", "EXIT_PARTIAL", "EXIT_FATAL", "state", "console", "err_console",
     "handle_errors", "fail", "print_json", "progress", "info", "quiet_numpy", "Terminated",
-    "sigterm_as_interrupt", "interrupt_exit_code", "keep_freed_memory",
+    "sigterm_as_interrupt", "interrupt_exit_code", "keep_freed_memory", "results_committed",
 ]
 
 EXIT_OK, EXIT_PARTIAL, EXIT_FATAL = 0, 1, 2
@@ -86,11 +87,17 @@ def _raise_terminated(signum, frame) -> None:
     raise Terminated()  # (each time, as Python's SIGINT handler raises KeyboardInterrupt)
 
 
+#: Whether the command-line entry point owns this process's signals (:func:`sigterm_as_interrupt`
+#: was called): a command run in-process by a test leaves them alone.
+_OWN_SIGNALS = [False]
+
+
 def sigterm_as_interrupt() -> None:
     """From now on a SIGTERM to this process raises :class:`Terminated` in its main thread
     (exit code 143, ``128 + SIGTERM`` as a shell reports a killed process). Call from the
     main thread (the command-line entry point)."""
     signal.signal(signal.SIGTERM, _raise_terminated)
+    _OWN_SIGNALS[0] = True
 
 
 #: glibc malloc thresholds set by :func:`keep_freed_memory`: blocks up to this size come from
@@ -121,6 +128,18 @@ def keep_freed_memory() -> bool:
     m_trim_threshold, m_mmap_threshold = -1, -3  # <malloc.h>
     return bool(mallopt(m_mmap_threshold, MMAP_THRESHOLD_BYTES)) and bool(
         mallopt(m_trim_threshold, TRIM_THRESHOLD_BYTES))
+
+
+def results_committed() -> None:
+    """The command's results are in place: from now on SIGINT and SIGTERM are ignored.
+
+    What is left is printing a summary and exiting; an interrupt then would report a finished
+    run as interrupted, or (in the interpreter's teardown, which puts the default handlers
+    back) kill it with nothing to undo. Only where the command-line entry point owns the
+    process's signals (:func:`sigterm_as_interrupt`)."""
+    if _OWN_SIGNALS[0] and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def interrupt_exit_code(e: KeyboardInterrupt) -> int:
@@ -176,8 +195,13 @@ def handle_errors(func: Callable[..., T]) -> Callable[..., T]:
     def wrapper(*args, **kwargs):
         try:
             with quiet_numpy():
-                return func(*args, **kwargs)
-        except (typer.Exit, typer.Abort, SystemExit):
+                out = func(*args, **kwargs)
+            results_committed()
+            return out
+        except typer.Exit:
+            results_committed()  # the command ran to its end (its exit code says how it went)
+            raise
+        except (typer.Abort, SystemExit):
             raise
         except CamcharError as e:
             if state.verbose:

@@ -1,6 +1,7 @@
-"""camchar.cli.common.keep_freed_memory: after it, a NumPy temporary of a few megabytes made
-and freed over and over no longer faults its pages in anew each time (glibc serves it from the
-heap instead of a fresh mmap)."""
+"""What the command-line entry point sets for its whole process (camchar.cli.common):
+freed memory kept for reuse (keep_freed_memory: a NumPy temporary of a few megabytes made and
+freed over and over no longer faults its pages in anew each time), and interrupts ignored once
+the results are committed (results_committed), only where the entry point owns the signals."""
 
 import subprocess
 import sys
@@ -39,3 +40,23 @@ def test_freed_memory_is_reused():
     assert plain > 20 * 1024  # the arrays faulted in anew each round (3 x 1024 pages of 4 KiB)
     assert kept < plain / 20
 
+
+
+LATE_SIGNALS = """
+import os, signal, time
+from camchar.cli import common
+before = signal.getsignal(signal.SIGTERM)
+common.results_committed()  # not the entry point's process: the handlers stay as they were
+assert signal.getsignal(signal.SIGTERM) == before and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+common.sigterm_as_interrupt()
+common.results_committed()
+os.kill(os.getpid(), signal.SIGTERM)
+os.kill(os.getpid(), signal.SIGINT)
+time.sleep(0.2)
+print("still running")
+"""
+
+
+def test_signals_after_the_results_are_committed_change_nothing():
+    r = subprocess.run([sys.executable, "-c", LATE_SIGNALS], capture_output=True, text=True, timeout=30)
+    assert (r.returncode, r.stdout.strip()) == (0, "still running"), r.stderr
