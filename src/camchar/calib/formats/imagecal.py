@@ -293,13 +293,26 @@ def ray_angle(a, b):
 _RAY_CACHE: dict = {}
 
 
+def _grid_key(model: CameraModel, step_px: float) -> tuple:
+    """The key of one model's grid in the caches below."""
+    return type(model).__name__, repr(model.to_dict()), float(step_px)
+
+
+def _remember(cache: dict, key, value, size: int):
+    """``value`` kept under ``key`` in ``cache``, the oldest entries dropped beyond ``size``."""
+    while len(cache) >= size:
+        cache.pop(next(iter(cache)))
+    cache[key] = value
+    return value
+
+
 def grid_rays(model: CameraModel, step_px: float):
     """Pixels of a grid every ``step_px`` over the image (valid rays only), their rays, and
     the angle one pixel spans there (geometric mean of the x and y steps).
 
     The last few grids are kept: export fits the same model's rays at several orders."""
     w, h = model.image_size
-    key = (type(model).__name__, repr(model.to_dict()), float(step_px))
+    key = _grid_key(model, step_px)
     if key not in _RAY_CACHE:
         cols = np.unique(np.append(np.arange(0.0, w - 0.5, step_px), w - 1.0))
         rows = np.unique(np.append(np.arange(0.0, h - 0.5, step_px), h - 1.0))
@@ -310,9 +323,7 @@ def grid_rays(model: CameraModel, step_px: float):
         px, rays = px[ok], rays[ok]
         ax = ray_angle(model.unproject(px + [1.0, 0.0]), rays)
         ay = ray_angle(model.unproject(px + [0.0, 1.0]), rays)
-        while len(_RAY_CACHE) >= 4:
-            _RAY_CACHE.pop(next(iter(_RAY_CACHE)))
-        _RAY_CACHE[key] = (px, rays, np.sqrt(ax * ay))
+        _remember(_RAY_CACHE, key, (px, rays, np.sqrt(ax * ay)), 4)
     return _RAY_CACHE[key]
 
 
@@ -366,9 +377,7 @@ def fit_polyangle(model: CameraModel, order: int = 3, step_px: float = 4.0,
     key = (repr(model.to_dict()), int(order), float(step_px),
            None if covered is None else np.asarray(covered, float).tobytes())
     if key not in _FIT_CACHE:
-        while len(_FIT_CACHE) >= 8:
-            _FIT_CACHE.pop(next(iter(_FIT_CACHE)))
-        _FIT_CACHE[key] = _fit_polyangle(model, order, step_px, covered)
+        _remember(_FIT_CACHE, key, _fit_polyangle(model, order, step_px, covered), 8)
     poly, err = _FIT_CACHE[key]
     return poly, dict(err)
 
@@ -389,7 +398,7 @@ def _design(model: CameraModel, step_px: float, order: int):
     offsets up to at least ``order``, and ``solve(n_terms)``, the least-squares coefficients
     ``(n_terms, 2)`` (azimuth, inclination) of the first ``n_terms`` columns (from one Gram matrix
     of ``M``; by :func:`numpy.linalg.lstsq` where those columns are dependent)."""
-    key = (type(model).__name__, repr(model.to_dict()), float(step_px))
+    key = _grid_key(model, step_px)
     if key in _DESIGN_CACHE and _DESIGN_CACHE[key][0] >= order:
         return _DESIGN_CACHE[key][1]
     origin = np.asarray(model.project(np.array([0.0, 0.0, 1.0])), dtype=float)
@@ -420,10 +429,7 @@ def _design(model: CameraModel, step_px: float, order: int):
             return x
         return np.linalg.lstsq(m, ang, rcond=None)[0]  # nearly dependent columns
 
-    while len(_DESIGN_CACHE) >= 4:
-        _DESIGN_CACHE.pop(next(iter(_DESIGN_CACHE)))
-    _DESIGN_CACHE[key] = (top, (origin, scale, M, solve))
-    return _DESIGN_CACHE[key][1]
+    return _remember(_DESIGN_CACHE, key, (top, (origin, scale, M, solve)), 4)[1]
 
 
 def _fit_polyangle(model: CameraModel, order: int, step_px: float, covered) -> tuple[PolyAngle, dict]:
